@@ -1,0 +1,10 @@
+#!/usr/bin/env bash
+# The whole test suite, from nothing: sets up .venv (fast when already done), then runs pytest.
+# Usage: scripts/test.sh [pytest args...]
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+bash scripts/setup_env.sh
+# ROS traffic of the tests stays on this machine (each ROS test also picks its own ROS_DOMAIN_ID).
+export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+export AMENT_PREFIX_PATH="$PWD/.venv${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
+exec .venv/bin/python -m pytest test/ -q "$@"

@@ -1,0 +1,29 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = 'water_sim'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test', 'test.*']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/config',
+         sorted(glob('config/*.yaml')) + sorted(glob('config/*.xml'))),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='water_sim maintainers',
+    maintainer_email='water_sim@example.com',
+    description='Water simulation for ROS 2 (ocean, pools, particles, floating bodies, caustics).',
+    license='Apache-2.0',
+    extras_require={'test': ['pytest']},
+    entry_points={
+        'console_scripts': [
+            'ocean_node = water_sim.ros.ocean_node:main',
+        ],
+    },
+)

@@ -1,0 +1,17 @@
+"""The benchmark command runs and prints the documented JSON lines (no timing asserted: machines are noisy)."""
+import json
+import subprocess
+import sys
+
+
+def test_ocean_bench_json_lines():
+    out = subprocess.run([sys.executable, "-m", "water_sim.bench", "ocean", "--json", "--sizes", "64",
+                          "--repeats", "2"], check=True, capture_output=True, text=True, timeout=300).stdout
+    rows = [json.loads(line) for line in out.strip().splitlines()]
+    assert {r["bench"] for r in rows} == {"ocean_fft_frame", "ocean_gerstner32", "ocean_fft_sample",
+                                          "ocean_gerstner_sample"}
+    for r in rows:
+        assert set(r) == {"bench", "n", "median_ms", "reference_median_ms", "repeats"}
+        assert r["median_ms"] > 0 and r["repeats"] == 2
+    frame = next(r for r in rows if r["bench"] == "ocean_fft_frame")
+    assert frame["n"] == 64 and frame["reference_median_ms"] > 0

@@ -1,0 +1,23 @@
+"""``python -m water_sim.bench <what> [--json] [--repeats N]``."""
+import argparse
+import sys
+
+from water_sim.bench import ocean
+
+BENCHES = {"ocean": ocean.run}
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m water_sim.bench", description=__doc__)
+    parser.add_argument("what", choices=sorted(BENCHES), help="which benchmark to run")
+    parser.add_argument("--json", action="store_true", help="one JSON object per line")
+    parser.add_argument("--repeats", type=int, default=None, help="timed repeats per size (default: per size)")
+    parser.add_argument("--sizes", type=int, nargs="*", default=None, help="grid sizes to run (default: all)")
+    args = parser.parse_args(argv)
+    for result in BENCHES[args.what](repeats=args.repeats, sizes=args.sizes):
+        print(result.as_json() if args.json else result.as_text(), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
