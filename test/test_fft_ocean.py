@@ -206,7 +206,7 @@ def test_bad_queries_are_rejected():
     with pytest.raises(ValueError, match="finite"):
         ocean.sample([0.0], [0.0], float("inf"))
     with pytest.raises(ValueError, match="too many"):
-        ocean.sample(np.zeros(10 ** 8, dtype=np.float32), np.zeros(10 ** 8, dtype=np.float32), 0.0)
+        ocean.sample(np.zeros(4096 * 4096 + 1, dtype=np.float32), np.zeros(4096 * 4096 + 1, dtype=np.float32), 0.0)
     with pytest.raises(ValueError, match="choppiness"):
         FFTOcean(SeaState(), 32, 64.0, choppiness=-1.0)
     with pytest.raises(ValueError, match="grid size"):

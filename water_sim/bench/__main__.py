@@ -2,9 +2,9 @@
 import argparse
 import sys
 
-from water_sim.bench import ocean
+from water_sim.bench import node, ocean
 
-BENCHES = {"ocean": ocean.run}
+BENCHES = {"ocean": ocean.run, "node": node.run}
 
 
 def main(argv=None) -> int:

@@ -19,8 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-MAX_SAMPLE_POINTS = 4_000_000
-"""Requests above this many points are refused (about 100 MB of results): a guard against absurd sizes."""
+MAX_SAMPLE_POINTS = 4096 * 4096
+"""Queries above this many points (the largest grid) are refused: a guard against absurd sizes."""
 
 
 @dataclass(frozen=True)

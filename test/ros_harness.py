@@ -1,0 +1,104 @@
+"""Helpers for tests that talk to ocean_node as a user would: the node runs as a separate process (the installed
+console script), the test uses its own rclpy context, ROS traffic stays on localhost, each test has its own
+ROS_DOMAIN_ID."""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+
+NODE_EXECUTABLE = Path(sys.executable).with_name("ocean_node")
+START_TIMEOUT = 180.0   # a first run in a fresh clone compiles the numba kernels (cache=True afterwards)
+
+
+def node_environment(domain_id: int) -> dict:
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=str(domain_id),
+               PYTHONUNBUFFERED="1")
+    return env
+
+
+class NodeProcess:
+    """ocean_node in a child process; always stopped (SIGINT, then kill) by ``stop``."""
+
+    def __init__(self, domain_id: int, *ros_args: str, log_path: Path):
+        self.log_path = log_path
+        self._log = open(log_path, "w")
+        command = [str(NODE_EXECUTABLE)]
+        if ros_args:
+            command += ["--ros-args", *ros_args]
+        self.process = subprocess.Popen(command, env=node_environment(domain_id), stdout=self._log,
+                                        stderr=subprocess.STDOUT)
+
+    def log(self) -> str:
+        self._log.flush()
+        return self.log_path.read_text()
+
+    def alive(self) -> bool:
+        return self.process.poll() is None
+
+    def stop(self) -> None:
+        if self.process.poll() is None:
+            self.process.send_signal(signal.SIGINT)
+            try:
+                self.process.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+                self.process.wait(timeout=10)
+        self._log.close()
+
+
+class Client:
+    """An rclpy context, node and executor of the test process."""
+
+    def __init__(self, domain_id: int, name: str = "test_client"):
+        os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+        self.context = Context()
+        rclpy.init(context=self.context, domain_id=domain_id)
+        self.node = rclpy.create_node(name, context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+
+    def spin_until(self, predicate, timeout: float) -> bool:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if predicate():
+                return True
+            self.executor.spin_once(timeout_sec=0.05)
+        return predicate()
+
+    def call(self, client, request, timeout: float = 30.0):
+        if not client.wait_for_service(timeout_sec=timeout):
+            raise TimeoutError(f"service {client.srv_name} not available")
+        future = client.call_async(request)
+        self.executor.spin_until_future_complete(future, timeout_sec=timeout)
+        if not future.done():
+            raise TimeoutError(f"no answer from {client.srv_name}")
+        return future.result()
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+
+
+class Latest:
+    """Subscription callback keeping every message received (with the wall time of arrival)."""
+
+    def __init__(self):
+        self.messages = []
+        self.arrivals = []
+
+    def __call__(self, msg):
+        self.messages.append(msg)
+        self.arrivals.append(time.time())
+
+    @property
+    def last(self):
+        return self.messages[-1] if self.messages else None

@@ -1,0 +1,269 @@
+"""ocean_node as a user sees it: a separate process, rclpy subscribers and clients in this one."""
+import math
+import time
+
+import numpy as np
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from nav_msgs.msg import MapMetaData
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParameters
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Image, PointCloud2, PointField
+from std_srvs.srv import SetBool, Trigger
+from water_sim_interfaces.srv import Disturb, SampleSurface
+
+from ros_harness import Client, Latest, NodeProcess, START_TIMEOUT
+from water_sim.ros import messages
+from water_sim.ros.ocean_node import MAX_SERVICE_POINTS
+from water_sim.surfaces.ocean import OceanConfig, build_ocean
+from water_sim.surfaces.sea_state import SeaState
+
+pytestmark = pytest.mark.filterwarnings(
+    "ignore:module 'sre_(constants|parse)' is deprecated:DeprecationWarning")
+
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+BEST_EFFORT = QoSProfile(depth=5, reliability=ReliabilityPolicy.BEST_EFFORT)
+
+
+@pytest.fixture
+def launch(tmp_path):
+    """launch(domain, *ros_args) -> (node process, client); both torn down after the test."""
+    started = []
+
+    def _launch(domain_id, *ros_args):
+        node = NodeProcess(domain_id, *ros_args, log_path=tmp_path / f"ocean_node_{len(started)}.log")
+        client = Client(domain_id)
+        started.append((node, client))
+        return node, client
+
+    yield _launch
+    for node, client in started:
+        client.close()
+        node.stop()
+
+
+def wait_for(client, node, latest, count=1, timeout=START_TIMEOUT):
+    ok = client.spin_until(lambda: len(latest.messages) >= count or not node.alive(), timeout)
+    assert node.alive(), node.log()
+    assert ok, f"no message in {timeout} s\n{node.log()}"
+
+
+def set_parameters(client, service, **values):
+    request = SetParameters.Request()
+    for name, value in values.items():
+        if isinstance(value, str):
+            pv = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value)
+        elif isinstance(value, int):
+            pv = ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=value)
+        else:
+            pv = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=float(value))
+        request.parameters.append(Parameter(name=name, value=pv))
+    return client.call(service, request).results
+
+
+def sample(client, service, x, y, stamp=None, surface="ocean"):
+    request = SampleSurface.Request(surface=surface)
+    request.x = messages.float64_array(x)
+    request.y = messages.float64_array(y)
+    if stamp is not None:
+        request.stamp = stamp
+    return client.call(service, request)
+
+
+def test_topics_have_the_documented_types_fields_and_geometry(launch):
+    # Relative names: the namespace remap moves everything under /sea.
+    node, client = launch(61, "-r", "__ns:=/sea", "-p", "ocean.grid_size:=64", "-p", "ocean.patch_size:=128.0",
+                          "-p", "publish_rate:=20.0", "-p", "frame_id:=odom")
+    heights, clouds, infos, stats, best_effort = Latest(), Latest(), Latest(), Latest(), Latest()
+    client.node.create_subscription(Image, "/sea/ocean/height", heights, 5)
+    client.node.create_subscription(PointCloud2, "/sea/ocean/surface", clouds, 5)
+    client.node.create_subscription(MapMetaData, "/sea/ocean/grid_info", infos, LATCHED)
+    client.node.create_subscription(DiagnosticArray, "/sea/stats", stats, 10)
+    client.node.create_subscription(Image, "/sea/ocean/height", best_effort, BEST_EFFORT)
+    wait_for(client, node, stats)   # the slowest: once per second
+    wait_for(client, node, heights, 3)
+    wait_for(client, node, clouds)
+    wait_for(client, node, infos)
+    wait_for(client, node, best_effort, 3)
+
+    info = infos.last
+    assert (info.width, info.height) == (64, 64)
+    assert info.resolution == pytest.approx(2.0)
+    assert (info.origin.position.x, info.origin.position.y) == (-64.0, -64.0)
+    assert info.origin.orientation.w == 1.0
+
+    image = heights.last
+    assert image.encoding == "32FC1" and (image.width, image.height) == (64, 64) and image.step == 256
+    assert image.header.frame_id == "odom"
+    z = messages.image_array(image)
+    assert np.isfinite(z).all() and 0.05 < 4 * z.std() < 5.0   # default JONSWAP, U10 = 10 m/s: Hs ~ 2 m
+    stamps = [messages.seconds_from_stamp(m.header.stamp) for m in heights.messages]
+    assert all(b > a for a, b in zip(stamps, stamps[1:]))
+    assert abs(stamps[-1] - time.time()) < 5.0    # system clock (no use_sim_time)
+
+    cloud = clouds.last
+    assert (cloud.height, cloud.width) == (64, 64) and cloud.point_step == 28 and cloud.row_step == 28 * 64
+    assert [f.name for f in cloud.fields] == ["x", "y", "z", "normal_x", "normal_y", "normal_z", "jacobian"]
+    assert all(f.datatype == PointField.FLOAT32 and f.count == 1 for f in cloud.fields)
+    assert cloud.header.frame_id == "odom"
+    points = messages.cloud_array(cloud)
+    normal = np.stack([points["normal_x"], points["normal_y"], points["normal_z"]])
+    assert np.allclose(np.linalg.norm(normal, axis=0), 1.0, atol=1e-5) and (normal[2] > 0).all()
+    # Displaced points stay near their nodes (choppy displacement of order the wave amplitude).
+    xs = -64.0 + (np.arange(64) + 0.5) * 2.0
+    assert np.abs(points["x"] - xs[None, :]).max() < 5.0
+
+    keys = {kv.key: kv.value for kv in stats.last.status[0].values}
+    assert {"step_ms_median", "publish_ms_median", "publish_rate_hz", "model", "paused"} <= set(keys)
+    assert keys["model"] == "fft" and float(keys["publish_rate_hz"]) > 5.0
+
+
+def test_height_topic_matches_sample_surface_at_the_cell_centres(launch):
+    node, client = launch(62, "-p", "ocean.grid_size:=64", "-p", "ocean.patch_size:=200.0",
+                          "-p", "ocean.choppiness:=1.5", "-p", "publish_rate:=10.0")
+    heights = Latest()
+    client.node.create_subscription(Image, "ocean/height", heights, 5)
+    wait_for(client, node, heights)
+    image = heights.last
+    z = messages.image_array(image)
+    service = client.node.create_client(SampleSurface, "sample_surface")
+    rows, cols = np.meshgrid(np.arange(64), np.arange(64), indexing="ij")
+    x = -100.0 + (cols.ravel() + 0.5) * 200.0 / 64
+    y = -100.0 + (rows.ravel() + 0.5) * 200.0 / 64
+    answer = sample(client, service, x, y, image.header.stamp)
+    assert answer.success, answer.message
+    # The image is float32 of the same computation: equal to float32 rounding.
+    assert np.abs(np.asarray(answer.z) - z.ravel()).max() < 1e-5
+    assert len(answer.normal_z) == 64 * 64 and min(answer.normal_z) > 0
+    assert len(answer.velocity_x) == 64 * 64 and np.isfinite(answer.velocity_z).all()
+
+
+def test_sea_state_follows_parameter_changes_and_bad_changes_are_refused(launch):
+    # DNV JONSWAP on a 1200 m patch (12 peak wavelengths), no choppiness: the height map is the FFT grid.
+    node, client = launch(63, "-p", "ocean.spectrum:=jonswap_dnv", "-p", "ocean.hs:=1.0", "-p", "ocean.tp:=8.0",
+                          "-p", "ocean.grid_size:=128", "-p", "ocean.patch_size:=1200.0",
+                          "-p", "ocean.choppiness:=0.0", "-p", "publish_rate:=10.0")
+    heights = Latest()
+    client.node.create_subscription(Image, "ocean/height", heights, 5)
+    wait_for(client, node, heights)
+    params = client.node.create_client(SetParameters, "ocean_node/set_parameters")
+
+    def hs_now():
+        count = len(heights.messages)
+        wait_for(client, node, heights, count + 2, timeout=30)
+        return 4 * messages.image_array(heights.last).std()
+
+    # One realisation of 1200 m: Hs scatters by a few % around the spectrum's; 12% bounds it.
+    assert hs_now() == pytest.approx(1.0, rel=0.12)
+    result = set_parameters(client, params, **{"ocean.hs": 3.0})
+    assert result[0].successful, result[0].reason
+    assert hs_now() == pytest.approx(3.0, rel=0.12)
+
+    for bad in ({"ocean.model": "bogus"}, {"ocean.grid_size": 33}, {"ocean.patch_size": -5.0},
+                {"ocean.spreading": "cos9"}, {"publish_rate": 0.0}, {"ocean.hs": float("nan")}):
+        result = set_parameters(client, params, **bad)
+        assert not result[0].successful, bad
+        assert result[0].reason, bad
+    # Nothing changed: still publishing the Hs = 3 m sea.
+    assert hs_now() == pytest.approx(3.0, rel=0.12)
+    assert node.alive()
+
+
+def test_bad_requests_are_refused_and_the_node_keeps_publishing(launch):
+    node, client = launch(64, "-p", "ocean.grid_size:=32", "-p", "ocean.patch_size:=64.0",
+                          "-p", "publish_rate:=10.0")
+    heights = Latest()
+    client.node.create_subscription(Image, "ocean/height", heights, 5)
+    wait_for(client, node, heights)
+    service = client.node.create_client(SampleSurface, "sample_surface")
+    disturb = client.node.create_client(Disturb, "disturb")
+
+    bad_samples = [
+        (dict(x=[0.0, math.nan], y=[0.0, 1.0]), "finite"),
+        (dict(x=[0.0, math.inf], y=[0.0, 1.0]), "finite"),
+        (dict(x=[0.0, 1.0, 2.0], y=[0.0, 1.0]), "same length"),
+        (dict(x=np.zeros(MAX_SERVICE_POINTS + 1), y=np.zeros(MAX_SERVICE_POINTS + 1)), "too many"),
+        (dict(x=[0.0], y=[0.0], surface="lake"), "unknown surface"),
+    ]
+    for kwargs, reason in bad_samples:
+        answer = sample(client, service, **kwargs)
+        assert not answer.success and reason in answer.message, (kwargs.get("surface"), answer.message)
+        assert len(answer.z) == 0
+
+    for request, reason in [(Disturb.Request(target="ocean", x=0.0, y=0.0, radius=1.0, strength=0.1), "procedural"),
+                            (Disturb.Request(target="ocean", x=0.0, y=0.0, radius=-1.0, strength=0.1), "radius"),
+                            (Disturb.Request(target="pond", x=0.0, y=0.0, radius=1.0, strength=0.1), "unknown"),
+                            (Disturb.Request(target="ocean", x=math.nan, y=0.0, radius=1.0, strength=0.1), "finite")]:
+        answer = client.call(disturb, request)
+        assert not answer.accepted and reason in answer.message, answer.message
+
+    count = len(heights.messages)
+    wait_for(client, node, heights, count + 3, timeout=30)
+    good = sample(client, service, [0.0, 10.0], [0.0, -5.0])
+    assert good.success and len(good.z) == 2 and np.isfinite(good.z).all()
+
+
+def test_pause_and_reset(launch):
+    node, client = launch(65, "-p", "ocean.grid_size:=32", "-p", "ocean.patch_size:=64.0",
+                          "-p", "publish_rate:=20.0")
+    heights = Latest()
+    client.node.create_subscription(Image, "ocean/height", heights, 5)
+    wait_for(client, node, heights)
+    pause = client.node.create_client(SetBool, "pause")
+    assert client.call(pause, SetBool.Request(data=True)).success
+    count = len(heights.messages)
+    wait_for(client, node, heights, count + 6, timeout=30)
+    frozen = [messages.seconds_from_stamp(m.header.stamp) for m in heights.messages[count + 2:]]
+    assert len(set(frozen)) == 1        # paused: the same state (and stamp) is republished
+    assert client.call(pause, SetBool.Request(data=False)).success
+    count = len(heights.messages)
+    wait_for(client, node, heights, count + 4, timeout=30)
+    assert messages.seconds_from_stamp(heights.last.header.stamp) > frozen[0]
+    reset = client.call(client.node.create_client(Trigger, "reset"), Trigger.Request())
+    assert reset.success and reset.message
+
+
+def test_follows_the_clock_topic_with_use_sim_time(launch):
+    n, size = 64, 128.0
+    node, client = launch(66, "-p", "use_sim_time:=true", "-p", f"ocean.grid_size:={n}",
+                          "-p", f"ocean.patch_size:={size}", "-p", "ocean.choppiness:=0.8",
+                          "-p", "ocean.seed:=5", "-p", "publish_rate:=20.0")
+    heights = Latest()
+    client.node.create_subscription(Image, "ocean/height", heights, 5)
+    clock = client.node.create_publisher(Clock, "/clock", 10)
+    published = []
+    t = 1000.0
+    deadline = time.monotonic() + START_TIMEOUT
+    while len(heights.messages) < 5 and time.monotonic() < deadline and node.alive():
+        t += 0.05
+        published.append(round(t, 6))
+        clock.publish(Clock(clock=messages.stamp_from_seconds(t)))
+        client.spin_until(lambda: False, 0.05)
+    assert node.alive(), node.log()
+    assert len(heights.messages) >= 5, node.log()
+    stamps = [round(messages.seconds_from_stamp(m.header.stamp), 6) for m in heights.messages]
+    # Every stamp is a time the clock showed (not the wall clock), and time goes forward.
+    assert all(s in published for s in stamps), (stamps[:5], published[:5])
+    assert all(b > a for a, b in zip(stamps, stamps[1:]))
+    # The surface at a stamp is the model at that time: the same library model, evaluated here.
+    config = OceanConfig(grid_size=n, patch_size=size, choppiness=0.8, seed=5, sea_state=SeaState())
+    expected = build_ocean(config).height_map(messages.seconds_from_stamp(heights.last.header.stamp))
+    assert np.abs(messages.image_array(heights.last) - expected).max() < 1e-5
+
+
+@pytest.mark.parametrize("name, spectrum, hs", [("ocean_calm", "pierson_moskowitz", 0.561),
+                                                ("ocean_moderate", "jonswap", None),
+                                                ("ocean_storm", "jonswap_dnv", 8.0)])
+def test_sea_state_files_load_with_params_file(launch, name, spectrum, hs):
+    from pathlib import Path
+    config = Path(__file__).resolve().parents[1] / "config" / f"{name}.yaml"
+    node, client = launch(67, "--params-file", str(config), "-p", "publish_rate:=5.0")
+    stats = Latest()
+    client.node.create_subscription(DiagnosticArray, "stats", stats, 10)
+    wait_for(client, node, stats)
+    keys = {kv.key: kv.value for kv in stats.last.status[0].values}
+    assert keys["spectrum"] == spectrum and keys["grid_size"] == "256"
+    if hs is not None:   # PM table value at U10 = 5 m/s; DNV's Hs by construction (1% for the spectrum's tail)
+        assert float(keys["hs_spectrum_m"]) == pytest.approx(hs, rel=0.01)

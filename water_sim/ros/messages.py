@@ -1,0 +1,87 @@
+"""numpy <-> ROS messages: height grids as sensor_msgs/Image 32FC1, surfaces as organised sensor_msgs/PointCloud2,
+grid geometry as nav_msgs/MapMetaData. Large arrays go in as bytes (``tobytes``): assigning arrays element-wise
+costs 25-130 ms per MB in rclpy (shared/references/ros2-from-pypi.md)."""
+from __future__ import annotations
+
+import array
+
+import numpy as np
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import Pose
+from nav_msgs.msg import MapMetaData
+from sensor_msgs.msg import Image, PointCloud2, PointField
+from std_msgs.msg import Header
+
+from water_sim.surfaces.base import PatchGeometry, SurfaceGrid
+
+SURFACE_FIELDS = ("x", "y", "z", "normal_x", "normal_y", "normal_z", "jacobian")
+"""PointCloud2 fields of ocean/surface: displaced surface points, unit normals, and the fold/foam measure
+(the Jacobian of the horizontal displacement; < 0 where the surface folds over)."""
+
+
+def stamp_from_seconds(seconds: float) -> Time:
+    nanoseconds = int(round(seconds * 1e9))
+    return Time(sec=nanoseconds // 1_000_000_000, nanosec=nanoseconds % 1_000_000_000)
+
+
+def seconds_from_stamp(stamp: Time) -> float:
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+def header(seconds: float, frame_id: str) -> Header:
+    return Header(stamp=stamp_from_seconds(seconds), frame_id=frame_id)
+
+
+def height_image(height: np.ndarray, hdr: Header) -> Image:
+    """32FC1 image, row i along y, column j along x (cell centres), metres."""
+    height = np.ascontiguousarray(height, dtype="<f4")
+    rows, cols = height.shape
+    return Image(header=hdr, height=rows, width=cols, encoding="32FC1", is_bigendian=0, step=4 * cols,
+                 data=height.tobytes())
+
+
+def image_array(msg: Image) -> np.ndarray:
+    """The float32 (rows, cols) array of a 32FC1 image."""
+    if msg.encoding != "32FC1":
+        raise ValueError(f"expected a 32FC1 image, got {msg.encoding}")
+    dtype = ">f4" if msg.is_bigendian else "<f4"
+    data = np.frombuffer(bytes(msg.data), dtype=np.uint8).reshape(msg.height, msg.step)
+    return data[:, :4 * msg.width].view(dtype).reshape(msg.height, msg.width).astype(np.float32)
+
+
+def grid_info(geometry: PatchGeometry, load_time: float) -> MapMetaData:
+    """nav_msgs/MapMetaData: cell size, width (cols, x), height (rows, y), origin = the grid's minimum corner."""
+    origin = Pose()
+    origin.position.x, origin.position.y = geometry.origin
+    origin.orientation.w = 1.0
+    rows, cols = geometry.shape
+    return MapMetaData(map_load_time=stamp_from_seconds(load_time), resolution=float(geometry.resolution),
+                       width=cols, height=rows, origin=origin)
+
+
+def surface_cloud(grid: SurfaceGrid, hdr: Header) -> PointCloud2:
+    """Organised PointCloud2 (height = rows, width = cols) with SURFACE_FIELDS as float32."""
+    rows, cols = grid.shape
+    points = np.empty((rows, cols, len(SURFACE_FIELDS)), dtype="<f4")
+    for k, plane in enumerate((grid.x, grid.y, grid.z, grid.normal_x, grid.normal_y, grid.normal_z,
+                               grid.jacobian)):
+        points[:, :, k] = plane
+    fields = [PointField(name=name, offset=4 * k, datatype=PointField.FLOAT32, count=1)
+              for k, name in enumerate(SURFACE_FIELDS)]
+    step = 4 * len(SURFACE_FIELDS)
+    return PointCloud2(header=hdr, height=rows, width=cols, fields=fields, is_bigendian=False, point_step=step,
+                       row_step=step * cols, data=points.tobytes(), is_dense=True)
+
+
+def cloud_array(msg: PointCloud2) -> np.ndarray:
+    """Structured (height, width) array of a float32 PointCloud2."""
+    dtype = np.dtype({"names": [f.name for f in msg.fields], "formats": ["<f4"] * len(msg.fields),
+                      "offsets": [f.offset for f in msg.fields], "itemsize": msg.point_step})
+    return np.frombuffer(bytes(msg.data), dtype=dtype).reshape(msg.height, msg.width)
+
+
+def float64_array(values) -> array.array:
+    """array('d') from any float array: the fast way into float64[] message fields."""
+    out = array.array("d")
+    out.frombytes(np.ascontiguousarray(values, dtype=np.float64).tobytes())
+    return out

@@ -1,0 +1,274 @@
+"""ocean_node: publishes the simulated water surface and answers queries about it.
+
+A thin adapter: parameters -> water_sim.world.World -> snapshot per timer tick -> messages. All names are relative,
+so ``--ros-args -r __ns:=/sea`` moves everything. Topic, service and parameter contract: README.md.
+"""
+from __future__ import annotations
+
+import math
+import os
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from nav_msgs.msg import MapMetaData
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import Image, PointCloud2
+from std_srvs.srv import SetBool, Trigger
+from water_sim_interfaces.srv import Disturb, SampleSurface
+
+from water_sim.ros import messages
+from water_sim.ros.parameters import SPECS, ocean_config_from
+from water_sim.world import OceanSnapshot, World
+
+MAX_SERVICE_POINTS = 1_000_000
+"""sample_surface refuses larger requests (16 MB in, 56 MB out): a guard against absurd sizes."""
+
+PROFILE_NAME = "fastdds_large_messages.xml"
+
+# Reliable keep-last: matches reliable and best-effort subscribers. Depth 5 (10 MB at 256^2) lets a reader that
+# is busy for a few frames catch up (depth 2 lost 11% at 60 Hz) and still bounds the memory held.
+SURFACE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5, reliability=ReliabilityPolicy.RELIABLE)
+LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+class OceanNode(Node):
+    def __init__(self, **kwargs):
+        super().__init__("ocean_node", **kwargs)
+        for spec in SPECS:
+            self.declare_parameter(spec.name, spec.default, spec.descriptor())
+        self._values = {spec.name: self.get_parameter(spec.name).value for spec in SPECS}
+        self._world = World(ocean_config_from(self._values))
+        self._height_pub = self.create_publisher(Image, "ocean/height", SURFACE_QOS)
+        self._surface_pub = self.create_publisher(PointCloud2, "ocean/surface", SURFACE_QOS)
+        self._grid_info_pub = self.create_publisher(MapMetaData, "ocean/grid_info", LATCHED_QOS)
+        self._stats_pub = self.create_publisher(DiagnosticArray, "stats", 10)
+        self.create_service(SampleSurface, "sample_surface", self._on_sample_surface)
+        self.create_service(Disturb, "disturb", self._on_disturb)
+        self.create_service(Trigger, "reset", self._on_reset)
+        self.create_service(SetBool, "pause", self._on_pause)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self._stats = _Stats()
+        self._ahead = None
+        self._world.step(self._now())   # first frame outside the timer: loads the numba kernels, plans FFTs
+        self._publish_grid_info()
+        self._timer = self.create_timer(1.0 / self._values["publish_rate"], self._on_timer)
+        cfg = self._world.ocean_config
+        self.get_logger().info(
+            f"ocean: {cfg.model}, {cfg.sea_state.spectrum}, {cfg.grid_size}^2 over {cfg.patch_size} m, "
+            f"publishing at {self._values['publish_rate']} Hz in frame '{self._values['frame_id']}'")
+
+    def _now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    # --- publishing -----------------------------------------------------------------------------------
+
+    def _on_timer(self) -> None:
+        now = self._now()
+        period = 1.0 / self._values["publish_rate"]
+        frame = self._ahead
+        # The procedural ocean at the next tick's time, and its messages, were made right after the last publish,
+        # so a state goes out as soon as its time comes (latency = transport). Under /clock the ticks follow the
+        # clock's steps, which cannot be predicted: there each state is made for the clock's time.
+        # A frame made ahead is used unless its time is still to come or it is too old (the clock jumped).
+        if frame is None or self._world.paused or not (-0.25 * period < now - frame.snapshot.t < 2.0 * period):
+            frame = self._frame(now)
+        elif frame.snapshot.t > now:   # the tick came early: never publish a state before its time
+            time.sleep(frame.snapshot.t - now)
+        start = time.perf_counter()
+        self._height_pub.publish(frame.height)
+        self._surface_pub.publish(frame.surface)
+        publish_ms = frame.convert_ms + 1e3 * (time.perf_counter() - start)
+        # When frames take longer than a period the next one is made for a tick from now, not from its time.
+        self._ahead = None if self._sim_time() else self._frame(max(frame.snapshot.t, now) + period)
+        self._stats.frame(frame.snapshot.compute_ms, publish_ms)
+        if self._stats.due():
+            self._stats_pub.publish(self._stats.message(self._status_values(frame.snapshot.t),
+                                                        frame.height.header))
+
+    def _frame(self, t: float) -> "_Frame":
+        snapshot = self._world.step(t)
+        start = time.perf_counter()
+        hdr = messages.header(snapshot.t, self._values["frame_id"])
+        height = messages.height_image(snapshot.height_map, hdr)
+        surface = messages.surface_cloud(snapshot.grid, hdr)
+        return _Frame(snapshot, height, surface, 1e3 * (time.perf_counter() - start))
+
+    def _sim_time(self) -> bool:
+        return bool(self.get_parameter("use_sim_time").value)
+
+    def _publish_grid_info(self) -> None:
+        self._grid_info_pub.publish(messages.grid_info(self._world.ocean.geometry, self._now()))
+
+    def _status_values(self, t: float) -> dict[str, str]:
+        cfg = self._world.ocean_config
+        return {"model": cfg.model, "spectrum": cfg.sea_state.spectrum, "grid_size": str(cfg.grid_size),
+                "patch_size_m": f"{cfg.patch_size:g}", "hs_spectrum_m": f"{cfg.sea_state.significant_wave_height():.3f}",
+                "paused": str(self._world.paused).lower(), "sim_time_s": f"{t:.6f}"}
+
+    # --- services -------------------------------------------------------------------------------------
+
+    def _on_sample_surface(self, request, response):
+        x = np.frombuffer(request.x, dtype=np.float64)
+        y = np.frombuffer(request.y, dtype=np.float64)
+        stamp = messages.seconds_from_stamp(request.stamp)
+        t = self._now() if stamp == 0.0 else stamp
+        try:
+            if max(x.size, y.size) > MAX_SERVICE_POINTS:
+                raise ValueError(f"too many points: {max(x.size, y.size)} > {MAX_SERVICE_POINTS}")
+            sample = self._world.sample(request.surface, x, y, t)
+        except ValueError as error:
+            return self._refuse(response, "sample_surface", error)
+        response.success = True
+        response.message = f"{x.size} points of '{request.surface}' at t = {t:.6f} s"
+        response.z = messages.float64_array(sample.z)
+        response.normal_x, response.normal_y, response.normal_z = (
+            messages.float64_array(sample.normal[:, k]) for k in range(3))
+        response.velocity_x, response.velocity_y, response.velocity_z = (
+            messages.float64_array(sample.velocity[:, k]) for k in range(3))
+        return response
+
+    def _on_disturb(self, request, response):
+        try:
+            response.message = self._world.disturb(request.target, request.x, request.y, request.radius,
+                                                   request.strength)
+            response.accepted = True
+        except ValueError as error:
+            response.accepted = False
+            response.message = str(error)
+            self.get_logger().warning(f"disturb refused: {error}")
+        return response
+
+    def _on_reset(self, request, response):
+        response.message = self._world.reset()
+        response.success = True
+        return response
+
+    def _on_pause(self, request, response):
+        self._world.set_paused(request.data, self._now())
+        response.success = True
+        response.message = "paused" if request.data else "running"
+        return response
+
+    def _refuse(self, response, service: str, error: Exception):
+        response.success = False
+        response.message = str(error)
+        self.get_logger().warning(f"{service} refused: {error}")
+        return response
+
+    # --- parameters -----------------------------------------------------------------------------------
+
+    def _on_set_parameters(self, parameters) -> SetParametersResult:
+        """Validate a change as a whole (the core's config objects say why not), then apply it; a refused change
+        leaves everything running as it was."""
+        candidate = dict(self._values)
+        for p in parameters:
+            if p.name in candidate:
+                candidate[p.name] = p.value
+        if candidate == self._values:
+            return SetParametersResult(successful=True)
+        try:
+            rate = float(candidate["publish_rate"])
+            if not (math.isfinite(rate) and rate > 0.0):
+                raise ValueError(f"publish_rate must be > 0 Hz, got {rate}")
+            self._world.configure_ocean(ocean_config_from(candidate))
+        except ValueError as error:
+            self.get_logger().warning(f"parameter change refused: {error}")
+            return SetParametersResult(successful=False, reason=str(error))
+        old, self._values = self._values, candidate
+        self._ahead = None
+        if candidate["publish_rate"] != old["publish_rate"]:
+            self._timer.cancel()
+            self.destroy_timer(self._timer)
+            self._timer = self.create_timer(1.0 / rate, self._on_timer)
+        if any(candidate[k] != old[k] for k in ("ocean.grid_size", "ocean.patch_size", "ocean.model")):
+            self._publish_grid_info()
+        return SetParametersResult(successful=True)
+
+
+@dataclass(frozen=True)
+class _Frame:
+    snapshot: OceanSnapshot
+    height: Image
+    surface: PointCloud2
+    convert_ms: float
+
+
+class _Stats:
+    """Step and publish timings, and the measured publish rate, reported on `stats` once per second."""
+
+    def __init__(self):
+        self._compute = []
+        self._publish = []
+        self._window_start = time.monotonic()
+
+    def frame(self, compute_ms: float, publish_ms: float) -> None:
+        self._compute.append(compute_ms)
+        self._publish.append(publish_ms)
+
+    def due(self) -> bool:
+        return time.monotonic() - self._window_start >= 1.0
+
+    def message(self, values: dict[str, str], hdr) -> DiagnosticArray:
+        elapsed = time.monotonic() - self._window_start
+        values = dict(values, step_ms_median=f"{np.median(self._compute):.3f}",
+                      publish_ms_median=f"{np.median(self._publish):.3f}",
+                      publish_rate_hz=f"{len(self._compute) / elapsed:.2f}")
+        self._compute, self._publish, self._window_start = [], [], time.monotonic()
+        status = DiagnosticStatus(level=DiagnosticStatus.OK, name="ocean_node: ocean", message="running",
+                                  hardware_id="water_sim",
+                                  values=[KeyValue(key=k, value=v) for k, v in values.items()])
+        return DiagnosticArray(header=hdr, status=[status])
+
+
+def large_message_profile() -> Path | None:
+    """The shipped Fast DDS profile (64 MB shared-memory segment): installed share/ or the source tree."""
+    candidates = []
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        candidates.append(Path(get_package_share_directory("water_sim")) / "config" / PROFILE_NAME)
+    except Exception:  # no ament index (plain pip install without AMENT_PREFIX_PATH)
+        pass
+    candidates.append(Path(__file__).resolve().parents[2] / "config" / PROFILE_NAME)
+    return next((c for c in candidates if c.is_file()), None)
+
+
+def use_large_message_profile() -> None:
+    """Fast DDS defaults lose most 4-16 MB messages; the shipped SHM profile carries them (shared notes). A profile
+    the user set is kept."""
+    if os.environ.get("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp") != "rmw_fastrtps_cpp":
+        return
+    if "FASTRTPS_DEFAULT_PROFILES_FILE" not in os.environ:
+        profile = large_message_profile()
+        if profile is not None:
+            os.environ["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(profile)
+
+
+def main(args=None) -> int:
+    use_large_message_profile()
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = OceanNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except ValueError as error:   # invalid start parameters: say why, exit non-zero
+        rclpy.logging.get_logger("ocean_node").fatal(f"cannot start: {error}")
+        return 1
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
