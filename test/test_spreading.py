@@ -62,7 +62,8 @@ def test_donelan_banner_beta():
     # Donelan, Hamilton & Hui 1985: beta = 2.61 r^1.3 below r = 0.95, 2.28 r^-1.3 up to 1.6; Banner 1990 above.
     assert spreading.donelan_banner_beta(0.8, 1.0) == pytest.approx(2.61 * 0.8 ** 1.3)
     assert spreading.donelan_banner_beta(1.2, 1.0) == pytest.approx(2.28 * 1.2 ** -1.3)
-    assert spreading.donelan_banner_beta(2.0, 1.0) == pytest.approx(10 ** (-0.4 + 0.8393 * math.exp(-0.567 * math.log(4.0))))
+    banner = 10 ** (-0.4 + 0.8393 * math.exp(-0.567 * math.log(4.0)))
+    assert spreading.donelan_banner_beta(2.0, 1.0) == pytest.approx(banner)
 
 
 @pytest.mark.parametrize("name", spreading.SPREADING_NAMES)

@@ -5,6 +5,7 @@ so ``--ros-args -r __ns:=/sea`` moves everything. Topic, service and parameter c
 """
 from __future__ import annotations
 
+import functools
 import math
 import os
 import time
@@ -75,9 +76,8 @@ class OceanNode(Node):
         period = 1.0 / self._values["publish_rate"]
         frame = self._ahead
         # The procedural ocean at the next tick's time, and its messages, were made right after the last publish,
-        # so a state goes out as soon as its time comes (latency = transport). Under /clock the ticks follow the
-        # clock's steps, which cannot be predicted: there each state is made for the clock's time.
-        # A frame made ahead is used unless its time is still to come or it is too old (the clock jumped).
+        # so a state goes out as soon as its time comes (latency = transport); unless the clock jumped, or, under
+        # /clock, whose steps cannot be predicted: then the state is made for the clock's time.
         if frame is None or self._world.paused or not (-0.25 * period < now - frame.snapshot.t < 2.0 * period):
             frame = self._frame(now)
         elif frame.snapshot.t > now:   # the tick came early: never publish a state before its time
@@ -110,7 +110,8 @@ class OceanNode(Node):
     def _status_values(self, t: float) -> dict[str, str]:
         cfg = self._world.ocean_config
         return {"model": cfg.model, "spectrum": cfg.sea_state.spectrum, "grid_size": str(cfg.grid_size),
-                "patch_size_m": f"{cfg.patch_size:g}", "hs_spectrum_m": f"{cfg.sea_state.significant_wave_height():.3f}",
+                "patch_size_m": f"{cfg.patch_size:g}",
+                "hs_spectrum_m": f"{_significant_wave_height(cfg.sea_state):.3f}",
                 "paused": str(self._world.paused).lower(), "sim_time_s": f"{t:.6f}"}
 
     # --- services -------------------------------------------------------------------------------------
@@ -191,6 +192,12 @@ class OceanNode(Node):
         if any(candidate[k] != old[k] for k in ("ocean.grid_size", "ocean.patch_size", "ocean.model")):
             self._publish_grid_info()
         return SetParametersResult(successful=True)
+
+
+@functools.lru_cache(maxsize=8)
+def _significant_wave_height(sea_state) -> float:
+    """Hs of the spectrum (an integral of 2e5 points: once per sea state, not once per stats message)."""
+    return sea_state.significant_wave_height()
 
 
 @dataclass(frozen=True)

@@ -333,7 +333,7 @@ class FFTOcean(ProceduralSurface):
 
     def _sampling_grid(self) -> SpectralGrid:
         if self._sampling is None:
-            h0, m = self._sampling_args[0], self._sampling_args[1]
+            m = self._sampling_args[1]
             kappa = 2.0 * math.pi * lattice_indices(m) / m
             prefilter = 1.0 / bspline_transfer(kappa)
             self._sampling = SpectralGrid(*self._sampling_args, scale=prefilter[None, :] * prefilter[:, None])

@@ -23,18 +23,11 @@ def _normals_and_jacobian(lam, dxx, dyy, dxy, hx, hy):
     return normal, jac
 
 
-def fft_ocean_frame(h0: np.ndarray, patch_size: float, t: float, choppiness: float, depth: float = math.inf,
-                    origin: tuple[float, float] | None = None) -> dict[str, np.ndarray]:
-    """One FFT ocean frame as in Tessendorf (2001): height, displacement, slopes, normals, Jacobian (all spectral,
-    one real inverse FFT per field).
-
-    Same conventions as ``FFTOcean``: h(k,t) = h0 e^{-iwt} + conj(h0(-k)) e^{iwt}, nodes at cell centres.
-    """
+def _spectrum_at(h0: np.ndarray, patch_size: float, t: float, depth: float):
+    """h(k, t) = h0 e^{-iwt} + conj(h0(-k)) e^{iwt} (k = 0 and Nyquist removed), kx, ky, |k| and the unit
+    vectors, full (N, N) numpy FFT order."""
     n = h0.shape[0]
     dk = 2.0 * math.pi / patch_size
-    res = patch_size / n
-    if origin is None:
-        origin = (-0.5 * patch_size, -0.5 * patch_size)
     idx = lattice_indices(n)
     kx, ky = np.meshgrid(idx * dk, idx * dk)
     k = np.hypot(kx, ky)
@@ -45,11 +38,26 @@ def fft_ocean_frame(h0: np.ndarray, patch_size: float, t: float, choppiness: flo
     h0[0, 0] = 0.0
     minus = (-np.arange(n)) % n
     omega = angular_frequency(k, depth)
-    x_first, y_first = origin[0] + 0.5 * res, origin[1] + 0.5 * res
-    shift = np.exp(1j * (kx * x_first + ky * y_first))
-    h = (h0 * np.exp(-1j * omega * t) + np.conj(h0[minus][:, minus]) * np.exp(1j * omega * t)) * shift
+    h = h0 * np.exp(-1j * omega * t) + np.conj(h0[minus][:, minus]) * np.exp(1j * omega * t)
     unit_x = np.divide(kx, k, out=np.zeros_like(k), where=k > 0)
     unit_y = np.divide(ky, k, out=np.zeros_like(k), where=k > 0)
+    return h, kx, ky, unit_x, unit_y
+
+
+def fft_ocean_frame(h0: np.ndarray, patch_size: float, t: float, choppiness: float, depth: float = math.inf,
+                    origin: tuple[float, float] | None = None) -> dict[str, np.ndarray]:
+    """One FFT ocean frame as in Tessendorf (2001): height, displacement, slopes, normals, Jacobian (all spectral,
+    one real inverse FFT per field).
+
+    Same conventions as ``FFTOcean``: h(k,t) = h0 e^{-iwt} + conj(h0(-k)) e^{iwt}, nodes at cell centres.
+    """
+    n = h0.shape[0]
+    res = patch_size / n
+    if origin is None:
+        origin = (-0.5 * patch_size, -0.5 * patch_size)
+    h, kx, ky, unit_x, unit_y = _spectrum_at(h0, patch_size, t, depth)
+    x_first, y_first = origin[0] + 0.5 * res, origin[1] + 0.5 * res
+    h = h * np.exp(1j * (kx * x_first + ky * y_first))
 
     def field(spectrum):
         return (np.fft.ifft2(spectrum) * n * n).real
@@ -77,22 +85,8 @@ def fft_ocean_frame(h0: np.ndarray, patch_size: float, t: float, choppiness: flo
 
 def fft_ocean_point(h0: np.ndarray, patch_size: float, x, y, t: float, depth: float = math.inf):
     """eta and the displacement D at arbitrary points by the direct spectral sum (O(N^2) per point)."""
-    n = h0.shape[0]
-    dk = 2.0 * math.pi / patch_size
-    idx = lattice_indices(n)
-    kx, ky = np.meshgrid(idx * dk, idx * dk)
-    h0 = h0.copy()
-    nyquist = idx == -(n // 2)
-    h0[nyquist, :] = 0.0
-    h0[:, nyquist] = 0.0
-    h0[0, 0] = 0.0
-    minus = (-np.arange(n)) % n
-    k = np.hypot(kx, ky)
-    omega = angular_frequency(k, depth)
-    h = (h0 * np.exp(-1j * omega * t) + np.conj(h0[minus][:, minus]) * np.exp(1j * omega * t)).ravel()
-    unit_x = np.divide(kx, k, out=np.zeros_like(k), where=k > 0).ravel()
-    unit_y = np.divide(ky, k, out=np.zeros_like(k), where=k > 0).ravel()
-    phase = np.exp(1j * (np.outer(np.atleast_1d(x), kx.ravel()) + np.outer(np.atleast_1d(y), ky.ravel())))
+    h, kx, ky, unit_x, unit_y = (a.ravel() for a in _spectrum_at(h0, patch_size, t, depth))
+    phase = np.exp(1j * (np.outer(np.atleast_1d(x), kx) + np.outer(np.atleast_1d(y), ky)))
     eta = (phase @ h).real
     disp_x = (phase @ (1j * unit_x * h)).real
     disp_y = (phase @ (1j * unit_y * h)).real
