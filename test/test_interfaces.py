@@ -18,7 +18,7 @@ from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from water_sim_interfaces.srv import Disturb, RemoveBody, SampleSurface, SpawnBody
 
-DOMAIN_ID = '71'  # of its own, so parallel runs and other tests do not see this traffic
+DOMAIN_ID = '98'  # of its own (ocean_node tests use 10-87, the node benchmark 93), so parallel runs and other tests do not see this traffic
 ROS_ENV = {'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST', 'ROS_DOMAIN_ID': DOMAIN_ID}
 
 # rclpy imports lark, which imports the deprecated sre_constants / sre_parse (upstream, harmless).

@@ -1,5 +1,6 @@
 """ocean_node as a user sees it: a separate process, rclpy subscribers and clients in this one."""
 import math
+import os
 import time
 
 import numpy as np
@@ -22,6 +23,14 @@ from water_sim.surfaces.sea_state import SeaState
 
 pytestmark = pytest.mark.filterwarnings(
     "ignore:module 'sre_(constants|parse)' is deprecated:DeprecationWarning")
+
+# Domain ids of their own: a block of 10 chosen by process id, so two test runs on one machine rarely meet.
+DOMAIN_BASE = 10 + (os.getpid() % 8) * 10
+
+
+def domain(offset: int) -> int:
+    return DOMAIN_BASE + offset
+
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 BEST_EFFORT = QoSProfile(depth=5, reliability=ReliabilityPolicy.BEST_EFFORT)
@@ -74,7 +83,7 @@ def sample(client, service, x, y, stamp=None, surface="ocean"):
 
 def test_topics_have_the_documented_types_fields_and_geometry(launch):
     # Relative names: the namespace remap moves everything under /sea.
-    node, client = launch(61, "-r", "__ns:=/sea", "-p", "ocean.grid_size:=64", "-p", "ocean.patch_size:=128.0",
+    node, client = launch(domain(1), "-r", "__ns:=/sea", "-p", "ocean.grid_size:=64", "-p", "ocean.patch_size:=128.0",
                           "-p", "publish_rate:=20.0", "-p", "frame_id:=odom")
     heights, clouds, infos, stats, best_effort = Latest(), Latest(), Latest(), Latest(), Latest()
     client.node.create_subscription(Image, "/sea/ocean/height", heights, 5)
@@ -121,7 +130,7 @@ def test_topics_have_the_documented_types_fields_and_geometry(launch):
 
 
 def test_height_topic_matches_sample_surface_at_the_cell_centres(launch):
-    node, client = launch(62, "-p", "ocean.grid_size:=64", "-p", "ocean.patch_size:=200.0",
+    node, client = launch(domain(2), "-p", "ocean.grid_size:=64", "-p", "ocean.patch_size:=200.0",
                           "-p", "ocean.choppiness:=1.5", "-p", "publish_rate:=10.0")
     heights = Latest()
     client.node.create_subscription(Image, "ocean/height", heights, 5)
@@ -142,7 +151,7 @@ def test_height_topic_matches_sample_surface_at_the_cell_centres(launch):
 
 def test_sea_state_follows_parameter_changes_and_bad_changes_are_refused(launch):
     # DNV JONSWAP on a 1200 m patch (12 peak wavelengths), no choppiness: the height map is the FFT grid.
-    node, client = launch(63, "-p", "ocean.spectrum:=jonswap_dnv", "-p", "ocean.hs:=1.0", "-p", "ocean.tp:=8.0",
+    node, client = launch(domain(3), "-p", "ocean.spectrum:=jonswap_dnv", "-p", "ocean.hs:=1.0", "-p", "ocean.tp:=8.0",
                           "-p", "ocean.grid_size:=128", "-p", "ocean.patch_size:=1200.0",
                           "-p", "ocean.choppiness:=0.0", "-p", "publish_rate:=10.0")
     heights = Latest()
@@ -172,7 +181,7 @@ def test_sea_state_follows_parameter_changes_and_bad_changes_are_refused(launch)
 
 
 def test_bad_requests_are_refused_and_the_node_keeps_publishing(launch):
-    node, client = launch(64, "-p", "ocean.grid_size:=32", "-p", "ocean.patch_size:=64.0",
+    node, client = launch(domain(4), "-p", "ocean.grid_size:=32", "-p", "ocean.patch_size:=64.0",
                           "-p", "publish_rate:=10.0")
     heights = Latest()
     client.node.create_subscription(Image, "ocean/height", heights, 5)
@@ -206,7 +215,7 @@ def test_bad_requests_are_refused_and_the_node_keeps_publishing(launch):
 
 
 def test_pause_and_reset(launch):
-    node, client = launch(65, "-p", "ocean.grid_size:=32", "-p", "ocean.patch_size:=64.0",
+    node, client = launch(domain(5), "-p", "ocean.grid_size:=32", "-p", "ocean.patch_size:=64.0",
                           "-p", "publish_rate:=20.0")
     heights = Latest()
     client.node.create_subscription(Image, "ocean/height", heights, 5)
@@ -227,7 +236,7 @@ def test_pause_and_reset(launch):
 
 def test_follows_the_clock_topic_with_use_sim_time(launch):
     n, size = 64, 128.0
-    node, client = launch(66, "-p", "use_sim_time:=true", "-p", f"ocean.grid_size:={n}",
+    node, client = launch(domain(6), "-p", "use_sim_time:=true", "-p", f"ocean.grid_size:={n}",
                           "-p", f"ocean.patch_size:={size}", "-p", "ocean.choppiness:=0.8",
                           "-p", "ocean.seed:=5", "-p", "publish_rate:=20.0")
     heights = Latest()
@@ -259,7 +268,7 @@ def test_follows_the_clock_topic_with_use_sim_time(launch):
 def test_sea_state_files_load_with_params_file(launch, name, spectrum, hs):
     from pathlib import Path
     config = Path(__file__).resolve().parents[1] / "config" / f"{name}.yaml"
-    node, client = launch(67, "--params-file", str(config), "-p", "publish_rate:=5.0")
+    node, client = launch(domain(7), "--params-file", str(config), "-p", "publish_rate:=5.0")
     stats = Latest()
     client.node.create_subscription(DiagnosticArray, "stats", stats, 10)
     wait_for(client, node, stats)

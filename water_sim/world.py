@@ -7,6 +7,7 @@ of time, so any past or future time can be asked for; stepping only decides whic
 from __future__ import annotations
 
 import math
+import threading
 import time
 from dataclasses import dataclass
 
@@ -29,11 +30,19 @@ class OceanSnapshot:
 
 
 class World:
-    """The water bodies of a scene. Not thread-safe: one caller at a time (the ROS node spins single-threaded)."""
+    """The water bodies of a scene.
+
+    Stepping (``step``) and queries (``sample``) may run in two threads at once: each has its own instance of the
+    ocean model (same config, so the same surface; the models reuse frame buffers and are not thread-safe) and its
+    own lock, so a query does not wait for a frame being made. ``configure_ocean`` swaps both under both locks.
+    """
 
     def __init__(self, ocean_config: OceanConfig | None = None):
         self._ocean_config = OceanConfig() if ocean_config is None else ocean_config
         self._ocean: ProceduralSurface = build_ocean(self._ocean_config)
+        self._query_ocean: ProceduralSurface = build_ocean(self._ocean_config)
+        self._step_lock = threading.Lock()
+        self._query_lock = threading.Lock()
         self._paused_at: float | None = None
         self._latest: OceanSnapshot | None = None
 
@@ -51,9 +60,10 @@ class World:
         """Replace the ocean model. Builds the new one first: on any error the running ocean stays untouched."""
         if config == self._ocean_config:
             return
-        ocean = build_ocean(config)
-        self._ocean, self._ocean_config = ocean, config
-        self._latest = None
+        ocean, query_ocean = build_ocean(config), build_ocean(config)
+        with self._step_lock, self._query_lock:
+            self._ocean, self._query_ocean, self._ocean_config = ocean, query_ocean, config
+            self._latest = None
 
     @property
     def surfaces(self) -> tuple[str, ...]:
@@ -74,22 +84,24 @@ class World:
 
     def reset(self) -> str:
         """Back to the initial state. The procedural ocean has no state besides its parameters."""
-        self._latest = None
+        with self._step_lock:
+            self._latest = None
         return "ocean is a closed-form function of time: nothing to reset"
 
     def step(self, now: float) -> OceanSnapshot:
         """The snapshot to publish at clock time ``now`` (the paused time while paused). The procedural ocean may
         be stepped to any time, also ahead of the clock."""
         t = validate_time(now if self._paused_at is None else self._paused_at)
-        if self._latest is not None and self._latest.t == t:
+        with self._step_lock:
+            if self._latest is not None and self._latest.t == t:
+                return self._latest
+            start = time.perf_counter()
+            grid = self._ocean.grid(t)
+            height = self._ocean.height_map(t)
+            height.flags.writeable = False
+            self._latest = OceanSnapshot(t=t, grid=grid, height_map=height,
+                                         compute_ms=1e3 * (time.perf_counter() - start))
             return self._latest
-        start = time.perf_counter()
-        grid = self._ocean.grid(t)
-        height = self._ocean.height_map(t)
-        height.flags.writeable = False
-        self._latest = OceanSnapshot(t=t, grid=grid, height_map=height,
-                                     compute_ms=1e3 * (time.perf_counter() - start))
-        return self._latest
 
     # --- queries and interaction ----------------------------------------------------------------------
 
@@ -98,7 +110,9 @@ class World:
         if surface != OCEAN:
             raise ValueError(f"unknown surface {surface!r}; known surfaces: {', '.join(self.surfaces)}")
         x, y = validate_points(x, y)
-        return self._ocean.sample(x, y, validate_time(t))
+        t = validate_time(t)
+        with self._query_lock:
+            return self._query_ocean.sample(x, y, t)
 
     def disturb(self, target: str, x: float, y: float, radius: float, strength: float) -> str:
         """Disturb a water body; raises ValueError when it cannot be (the ocean is procedural)."""

@@ -17,7 +17,9 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import MapMetaData
 from rcl_interfaces.msg import SetParametersResult
-from rclpy.executors import ExternalShutdownException
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image, PointCloud2
@@ -47,11 +49,14 @@ class OceanNode(Node):
             self.declare_parameter(spec.name, spec.default, spec.descriptor())
         self._values = {spec.name: self.get_parameter(spec.name).value for spec in SPECS}
         self._world = World(ocean_config_from(self._values))
+        # Queries run in their own callback group (a second executor thread, the world's query model), so they do
+        # not wait for the frame being made; everything else is mutually exclusive in the default group.
+        queries = MutuallyExclusiveCallbackGroup()
         self._height_pub = self.create_publisher(Image, "ocean/height", SURFACE_QOS)
         self._surface_pub = self.create_publisher(PointCloud2, "ocean/surface", SURFACE_QOS)
         self._grid_info_pub = self.create_publisher(MapMetaData, "ocean/grid_info", LATCHED_QOS)
         self._stats_pub = self.create_publisher(DiagnosticArray, "stats", 10)
-        self.create_service(SampleSurface, "sample_surface", self._on_sample_surface)
+        self.create_service(SampleSurface, "sample_surface", self._on_sample_surface, callback_group=queries)
         self.create_service(Disturb, "disturb", self._on_disturb)
         self.create_service(Trigger, "reset", self._on_reset)
         self.create_service(SetBool, "pause", self._on_pause)
@@ -264,12 +269,18 @@ def main(args=None) -> int:
     node = None
     try:
         node = OceanNode()
-        rclpy.spin(node)
+        executor = MultiThreadedExecutor(num_threads=2)
+        executor.add_node(node)
+        executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except ValueError as error:   # invalid start parameters: say why, exit non-zero
+    except (ValueError, ParameterException) as error:   # invalid start parameters: say why, exit non-zero
         rclpy.logging.get_logger("ocean_node").fatal(f"cannot start: {error}")
         return 1
+    except Exception:
+        # SIGINT/SIGTERM shut the context down under a running callback (its publish then fails): a clean stop.
+        if rclpy.ok():
+            raise
     finally:
         if node is not None:
             node.destroy_node()

@@ -65,7 +65,7 @@ def displaced_normal(state: LagrangianState) -> tuple[np.ndarray, np.ndarray]:
 def compile_serial_and_parallel(kernel):
     """(serial, parallel) numba versions of a kernel: a parallel region costs ~50 us with OMP_WAIT_POLICY=PASSIVE,
     which pays only from N = 512 on."""
-    options = dict(cache=True, fastmath=True, error_model="numpy")
+    options = dict(cache=True, fastmath=True, error_model="numpy", nogil=True)
     return nb.njit(**options)(kernel), nb.njit(parallel=True, **options)(kernel)
 
 
