@@ -91,8 +91,10 @@ class OceanNode(Node):
         self._height_pub.publish(frame.height)
         self._surface_pub.publish(frame.surface)
         publish_ms = frame.convert_ms + 1e3 * (time.perf_counter() - start)
-        # When frames take longer than a period the next one is made for a tick from now, not from its time.
-        self._ahead = None if self._sim_time() else self._frame(max(frame.snapshot.t, now) + period)
+        # States follow each other at exactly one period while the node keeps up (a late tick must not push the
+        # cadence back); when it has fallen more than a period behind, the next state is a period from now.
+        next_t = frame.snapshot.t + period if now - frame.snapshot.t < period else now + period
+        self._ahead = None if self._sim_time() else self._frame(next_t)
         self._stats.frame(frame.snapshot.compute_ms, publish_ms)
         if self._stats.due():
             self._stats_pub.publish(self._stats.message(self._status_values(frame.snapshot.t),
