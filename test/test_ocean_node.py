@@ -276,3 +276,112 @@ def test_sea_state_files_load_with_params_file(launch, name, spectrum, hs):
     assert keys["spectrum"] == spectrum and keys["grid_size"] == "256"
     if hs is not None:   # PM table value at U10 = 5 m/s; DNV's Hs by construction (1% for the spectrum's tail)
         assert float(keys["hs_spectrum_m"]) == pytest.approx(hs, rel=0.01)
+
+
+def test_pool_topics_disturbance_and_queries(launch):
+    node, client = launch(domain(8), "-p", "ocean.grid_size:=32", "-p", "ocean.patch_size:=64.0",
+                          "-p", "pool.enabled:=true", "-p", "pool.size_x:=4.0", "-p", "pool.size_y:=2.0",
+                          "-p", "pool.resolution:=0.05", "-p", "pool.depth:=0.5", "-p", "pool.origin_x:=10.0",
+                          "-p", "pool.origin_y:=-1.0", "-p", "publish_rate:=20.0")
+    heights, clouds, infos = Latest(), Latest(), Latest()
+    client.node.create_subscription(Image, "pool/height", heights, 5)
+    client.node.create_subscription(PointCloud2, "pool/surface", clouds, 5)
+    client.node.create_subscription(MapMetaData, "pool/grid_info", infos, LATCHED)
+    wait_for(client, node, heights, 2)
+    wait_for(client, node, clouds)
+    wait_for(client, node, infos)
+    info = infos.last
+    assert (info.width, info.height) == (80, 40) and info.resolution == pytest.approx(0.05)
+    assert (info.origin.position.x, info.origin.position.y) == (10.0, -1.0)
+    assert np.abs(messages.image_array(heights.last)).max() == 0.0          # at rest
+    assert [f.name for f in clouds.last.fields][:3] == ["x", "y", "z"]
+
+    disturb = client.node.create_client(Disturb, "disturb")
+    answer = client.call(disturb, Disturb.Request(target="pool", x=12.0, y=0.0, radius=0.15, strength=0.04))
+    assert answer.accepted, answer.message
+    refused = client.call(disturb, Disturb.Request(target="pool", x=30.0, y=0.0, radius=0.15, strength=0.04))
+    assert not refused.accepted and refused.message
+    count = len(heights.messages)
+    wait_for(client, node, heights, count + 10, timeout=30)
+    # The bump spreads as a ring at sqrt(g h) = 2.2 m/s; the pool is no longer at rest.
+    assert np.abs(messages.image_array(heights.last)).max() > 1e-3
+    service = client.node.create_client(SampleSurface, "sample_surface")
+    now = sample(client, service, [11.0, 13.0], [0.5, -0.5], surface="pool")
+    assert now.success and len(now.z) == 2, now.message
+    outside = sample(client, service, [0.0], [0.0], surface="pool")
+    assert not outside.success and outside.message
+
+
+def test_floating_bodies_spawn_float_and_are_removed(launch):
+    from geometry_msgs.msg import PoseArray
+    from water_sim_interfaces.srv import RemoveBody, SpawnBody
+    node, client = launch(domain(9), "-p", "ocean.grid_size:=32", "-p", "ocean.patch_size:=64.0",
+                          "-p", "pool.enabled:=true", "-p", "pool.size_x:=4.0", "-p", "pool.size_y:=4.0",
+                          "-p", "pool.resolution:=0.05", "-p", "pool.depth:=0.5", "-p", "publish_rate:=20.0")
+    poses = Latest()
+    client.node.create_subscription(PoseArray, "bodies", poses, 10)
+    wait_for(client, node, poses)
+    spawn = client.node.create_client(SpawnBody, "spawn_body")
+    remove = client.node.create_client(RemoveBody, "remove_body")
+
+    def request(**kw):
+        r = SpawnBody.Request(name=kw.get("name", "b"), shape=kw.get("shape", "box"),
+                              size=kw.get("size", [0.4, 0.4, 0.2]), density=kw.get("density", 500.0),
+                              surface=kw.get("surface", "pool"))
+        r.pose.position.x, r.pose.position.y, r.pose.position.z = kw.get("position", (2.0, 2.0, 0.0))
+        r.pose.orientation.w = 1.0
+        return r
+
+    box = client.call(spawn, request())
+    assert box.success and box.id > 0, box.message
+    buoy = client.call(spawn, request(shape="sphere", size=[0.5, 0.0, 0.0], surface="ocean",
+                                      position=(0.0, 0.0, 0.0)))
+    assert buoy.success and buoy.id != box.id, buoy.message
+    for bad in (dict(shape="cone"), dict(density=0.0), dict(size=[-1.0, 0.4, 0.2]), dict(surface="lake"),
+                dict(position=(30.0, 0.0, 0.0)), dict(position=(math.nan, 0.0, 0.0))):
+        answer = client.call(spawn, request(**bad))
+        assert not answer.success and answer.message and answer.id == -1, bad
+    # Density 500 kg/m^3: Archimedes puts the box's centre at the still-water level once it has settled.
+    client.spin_until(lambda: False, 4.0)
+    last = poses.last
+    assert len(last.poses) == 2
+    assert abs(last.poses[0].position.z) < 0.02, last.poses[0].position.z   # within 10% of its height
+    assert np.isfinite(last.poses[1].position.z)
+    assert not client.call(remove, RemoveBody.Request(id=999)).success
+    assert client.call(remove, RemoveBody.Request(id=box.id)).success
+    count = len(poses.messages)
+    wait_for(client, node, poses, count + 2, timeout=30)
+    assert len(poses.last.poses) == 1
+
+
+def test_ripples_on_the_ocean_from_disturb(launch):
+    node, client = launch(domain(10), "-p", "ocean.grid_size:=64", "-p", "ocean.patch_size:=128.0",
+                          "-p", "ocean.choppiness:=0.0", "-p", "ocean.seed:=4", "-p", "ocean.ripples.enabled:=true",
+                          "-p", "ocean.ripples.extent:=40.0", "-p", "publish_rate:=20.0")
+    heights = Latest()
+    client.node.create_subscription(Image, "ocean/height", heights, 5)
+    wait_for(client, node, heights)
+    disturb = client.node.create_client(Disturb, "disturb")
+    answer = client.call(disturb, Disturb.Request(target="ocean", x=0.0, y=0.0, radius=1.5, strength=0.3))
+    assert answer.accepted, answer.message
+    count = len(heights.messages)
+    wait_for(client, node, heights, count + 6, timeout=30)
+    image = heights.last
+    ocean = build_ocean(OceanConfig(grid_size=64, patch_size=128.0, choppiness=0.0, seed=4, sea_state=SeaState()))
+    ripple = messages.image_array(image) - ocean.height_map(messages.seconds_from_stamp(image.header.stamp))
+    assert np.abs(ripple).max() > 1e-3                       # local waves around the disturbance
+    assert np.abs(ripple[:20, :]).max() < 1e-5                # outside the 40 m region the ocean is unchanged
+
+
+def test_pool_file_loads_with_params_file(launch):
+    from pathlib import Path
+    config = Path(__file__).resolve().parents[1] / "config" / "pool.yaml"
+    node, client = launch(domain(7), "--params-file", str(config), "-p", "publish_rate:=5.0",
+                          "-p", "ocean.grid_size:=64")
+    heights, infos = Latest(), Latest()
+    client.node.create_subscription(Image, "pool/height", heights, 5)
+    client.node.create_subscription(MapMetaData, "pool/grid_info", infos, LATCHED)
+    wait_for(client, node, heights)
+    wait_for(client, node, infos)
+    assert (infos.last.width, infos.last.height) == (200, 120)
+    assert (infos.last.origin.position.x, infos.last.origin.position.y) == (150.0, -3.0)

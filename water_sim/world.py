@@ -13,11 +13,57 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from water_sim.surfaces.base import SurfaceGrid, SurfaceSample, validate_points, validate_time
+from water_sim.surfaces.base import PatchGeometry, SurfaceGrid, SurfaceSample, validate_points, validate_time
+from water_sim.surfaces.bodies import BodySystem, RigidBody
+from water_sim.surfaces.heightfield import HeightField
 from water_sim.surfaces.ocean import OceanConfig, build_ocean
 from water_sim.surfaces.procedural import ProceduralSurface
+from water_sim.surfaces.ripples import RippleLayer
 
 OCEAN = "ocean"
+POOL = "pool"
+POOL_BOUNDARIES = ("reflect", "absorb")
+POOL_SAMPLE_WINDOW = 0.1
+"""s: the pool and the ripples are simulated, only their current state exists; a query stamp must lie this close
+to it (farther from it the ocean is sampled without its ripples)."""
+
+
+@dataclass(frozen=True)
+class PoolConfig:
+    """An interactive height-field pool: a closed basin whose minimum corner is ``origin`` (m, in the world frame)."""
+    size_x: float = 10.0
+    size_y: float = 6.0
+    resolution: float = 0.05
+    depth: float = 1.0
+    damping: float = 0.1
+    boundary: str = "reflect"
+    origin: tuple[float, float] = (0.0, 0.0)
+
+    def build(self) -> HeightField:
+        if self.boundary not in POOL_BOUNDARIES:
+            raise ValueError(f"pool boundary must be one of {', '.join(POOL_BOUNDARIES)}, got {self.boundary!r}")
+        return HeightField(self.size_x, self.size_y, self.resolution, self.depth, origin=self.origin,
+                           damping=self.damping, boundary=self.boundary)
+
+
+@dataclass(frozen=True)
+class RippleConfig:
+    """The ripple layer over the ocean: a square of ``extent`` metres around the patch centre, on the ocean's
+    cells; ``depth`` sets its wave speed sqrt(g depth)."""
+    extent: float = 64.0
+    depth: float = 2.0
+
+    def build(self, ocean: PatchGeometry) -> RippleLayer:
+        return RippleLayer(ocean, self.extent, self.depth)
+
+
+@dataclass(frozen=True)
+class PoolSnapshot:
+    """The pool at one time (its simulated time mapped onto the clock)."""
+    t: float
+    grid: SurfaceGrid
+    height_map: np.ndarray
+    compute_ms: float
 
 
 @dataclass(frozen=True)
@@ -37,7 +83,8 @@ class World:
     own lock, so a query does not wait for a frame being made. ``configure_ocean`` swaps both under both locks.
     """
 
-    def __init__(self, ocean_config: OceanConfig | None = None):
+    def __init__(self, ocean_config: OceanConfig | None = None, pool_config: PoolConfig | None = None,
+                 ripple_config: RippleConfig | None = None):
         self._ocean_config = OceanConfig() if ocean_config is None else ocean_config
         self._ocean: ProceduralSurface = build_ocean(self._ocean_config)
         self._query_ocean: ProceduralSurface = build_ocean(self._ocean_config)
@@ -45,6 +92,20 @@ class World:
         self._query_lock = threading.Lock()
         self._paused_at: float | None = None
         self._latest: OceanSnapshot | None = None
+        # The pool is simulated (stateful): one instance, one lock for stepping, queries and disturbances. Its
+        # simulated time 0 is the clock time of its first step (``_pool_start``), shifted by pauses.
+        self._pool_lock = threading.Lock()
+        self._pool_config = pool_config
+        self._pool = None if pool_config is None else pool_config.build()
+        self._pool_bodies = None if self._pool is None else BodySystem(self._pool)
+        self._pool_start: float | None = None
+        # Bodies on the ocean float on the stepping ocean model (no coupling: it is procedural); created with the
+        # first such body, its time 0 at the clock time of that spawn.
+        self._ocean_bodies: BodySystem | None = None
+        self._body_surface: dict[int, tuple[str, int]] = {}   # world id -> (surface, id in that surface's system)
+        self._next_body_id = 1
+        self._ripple_config = ripple_config
+        self._ripples = None if ripple_config is None else ripple_config.build(self._ocean.geometry)
 
     # --- configuration --------------------------------------------------------------------------------
 
@@ -61,13 +122,41 @@ class World:
         if config == self._ocean_config:
             return
         ocean, query_ocean = build_ocean(config), build_ocean(config)
+        ripples = self._ripples
+        if self._ripple_config is not None and ocean.geometry != self._ocean.geometry:
+            ripples = self._ripple_config.build(ocean.geometry)   # on the new cells, at rest
         with self._step_lock, self._query_lock:
             self._ocean, self._query_ocean, self._ocean_config = ocean, query_ocean, config
+            self._ripples = ripples
             self._latest = None
+            if self._ocean_bodies is not None:   # the bodies float on, on the new sea
+                self._ocean_bodies.surface = ocean
+
+    def configure_ripples(self, config: RippleConfig | None) -> None:
+        """Replace (or remove) the ripple layer; new ripples start at rest. Built first: on error nothing
+        changes."""
+        if config == self._ripple_config:
+            return
+        ripples = None if config is None else config.build(self._ocean.geometry)
+        with self._step_lock, self._query_lock:
+            self._ripples, self._ripple_config, self._latest = ripples, config, None
+
+    def configure_pool(self, config: PoolConfig | None) -> None:
+        """Replace (or remove, with None) the pool; a new pool starts at rest. Built first: on error nothing
+        changes."""
+        if config == self._pool_config:
+            return
+        pool = None if config is None else config.build()
+        with self._pool_lock:
+            self._set_pool(pool, config)
+
+    @property
+    def pool(self) -> HeightField | None:
+        return self._pool
 
     @property
     def surfaces(self) -> tuple[str, ...]:
-        return (OCEAN,)
+        return (OCEAN, POOL) if self._pool is not None else (OCEAN,)
 
     # --- time -----------------------------------------------------------------------------------------
 
@@ -77,16 +166,34 @@ class World:
 
     def set_paused(self, paused: bool, now: float) -> None:
         """Pause: the published state stays at the time of pausing; resume: it follows the clock again."""
+        now = validate_time(now)
         if paused and self._paused_at is None:
-            self._paused_at = validate_time(now)
-        elif not paused:
+            self._paused_at = now
+        elif not paused and self._paused_at is not None:
+            with self._pool_lock:   # the pool's simulated time continues where it stopped
+                if self._pool_start is not None:
+                    self._pool_start += max(0.0, now - self._paused_at)
             self._paused_at = None
 
     def reset(self) -> str:
         """Back to the initial state. The procedural ocean has no state besides its parameters."""
         with self._step_lock:
             self._latest = None
-        return "ocean is a closed-form function of time: nothing to reset"
+        with self._step_lock:
+            self._ocean_bodies = None
+        with self._pool_lock:
+            self._body_surface.clear()
+            if self._pool_config is not None:
+                self._set_pool(self._pool_config.build(), self._pool_config)
+                return "pool back at rest, bodies removed; the ocean is a closed-form function of time"
+        return "bodies removed; the ocean is a closed-form function of time"
+
+    def _set_pool(self, pool: HeightField | None, config: PoolConfig | None) -> None:
+        """(pool lock held) A new pool at rest; the bodies on the old one are gone."""
+        self._pool, self._pool_config, self._pool_start = pool, config, None
+        self._pool_bodies = None if pool is None else BodySystem(pool)
+        for body_id in [i for i, (surface, _) in self._body_surface.items() if surface == POOL]:
+            del self._body_surface[body_id]
 
     def step(self, now: float) -> OceanSnapshot:
         """The snapshot to publish at clock time ``now`` (the paused time while paused). The procedural ocean may
@@ -96,23 +203,104 @@ class World:
             if self._latest is not None and self._latest.t == t:
                 return self._latest
             start = time.perf_counter()
+            if self._ocean_bodies is not None and t > self._ocean_bodies_origin + self._ocean_bodies.t:
+                self._ocean_bodies.advance_to(t - self._ocean_bodies_origin)
             grid = self._ocean.grid(t)
             height = self._ocean.height_map(t)
+            if self._ripples is not None:
+                self._ripples.advance(t, running=self._paused_at is None)
+                grid = self._ripples.add_to_grid(grid)
+                height = self._ripples.add_to_height_map(height)
             height.flags.writeable = False
             self._latest = OceanSnapshot(t=t, grid=grid, height_map=height,
                                          compute_ms=1e3 * (time.perf_counter() - start))
             return self._latest
 
+    def step_pool(self, now: float) -> PoolSnapshot | None:
+        """Advance the pool to clock time ``now`` (not while paused, never backwards) and return its state."""
+        now = validate_time(now)
+        with self._pool_lock:
+            if self._pool is None:
+                return None
+            start = time.perf_counter()
+            if self._pool_start is None:
+                self._pool_start = now
+            if self._paused_at is None and now - self._pool_start > self._pool.t:
+                self._pool_bodies.advance_to(now - self._pool_start)   # water and bodies together
+            grid = self._pool.grid(self._pool.t)
+            return PoolSnapshot(t=self._pool_start + self._pool.t, grid=grid, height_map=grid.z,
+                                compute_ms=1e3 * (time.perf_counter() - start))
+
+    # --- floating bodies ------------------------------------------------------------------------------
+
+    def spawn_body(self, surface: str, shape: str, size, density: float, position, velocity, name: str,
+                   now: float) -> int:
+        """A floating body on ``surface`` ("pool": two-way coupled; "ocean": floats on the procedural surface);
+        returns its id. ``size``: sphere (radius, -, -), box full edge lengths. Raises ValueError with the reason."""
+        size = [float(v) for v in size]
+        if shape == "sphere":
+            size = size[:1]
+        if surface == POOL and self._pool is not None:
+            with self._pool_lock:
+                local = self._pool_bodies.spawn(shape, size, density, position, velocity, name)
+        elif surface == OCEAN:
+            with self._step_lock:
+                if self._ocean_bodies is None:
+                    self._ocean_bodies_origin = validate_time(now)
+                    self._ocean_bodies = BodySystem(self._ocean, surface_time_origin=self._ocean_bodies_origin)
+                local = self._ocean_bodies.spawn(shape, size, density, position, velocity, name)
+        else:
+            raise ValueError(f"unknown surface {surface!r}; known surfaces: {', '.join(self.surfaces)}")
+        body_id = self._next_body_id
+        self._next_body_id += 1
+        self._body_surface[body_id] = (surface, local)
+        return body_id
+
+    def remove_body(self, body_id: int) -> str:
+        if body_id not in self._body_surface:
+            raise ValueError(f"no body with id {body_id}")
+        surface, local = self._body_surface.pop(body_id)
+        if surface == POOL:
+            with self._pool_lock:
+                self._pool_bodies.remove(local)
+        else:
+            with self._step_lock:
+                self._ocean_bodies.remove(local)
+        return f"body {body_id} removed from the {surface}"
+
+    def bodies(self) -> list[tuple[int, str, RigidBody]]:
+        """(id, surface, body) of every body, ascending id (the bodies are live objects: read, do not keep)."""
+        systems = {POOL: self._pool_bodies, OCEAN: self._ocean_bodies}
+        out = []
+        for body_id, (surface, local) in sorted(self._body_surface.items()):
+            system = systems[surface]
+            body = None if system is None else system.bodies.get(local)
+            if body is not None:
+                out.append((body_id, surface, body))
+        return out
+
     # --- queries and interaction ----------------------------------------------------------------------
 
     def sample(self, surface: str, x, y, t: float) -> SurfaceSample:
         """Height, normal, velocity of ``surface`` above (x, y) at time t. Raises ValueError with the reason."""
-        if surface != OCEAN:
-            raise ValueError(f"unknown surface {surface!r}; known surfaces: {', '.join(self.surfaces)}")
         x, y = validate_points(x, y)
         t = validate_time(t)
-        with self._query_lock:
-            return self._query_ocean.sample(x, y, t)
+        if surface == OCEAN:
+            with self._query_lock:
+                sample = self._query_ocean.sample(x, y, t)
+                ripples = self._ripples
+            state_t = None if ripples is None else ripples.state_time()
+            if state_t is not None and abs(t - state_t) <= POOL_SAMPLE_WINDOW:
+                sample = ripples.add_to_sample(sample, x, y)
+            return sample
+        if surface == POOL and self._pool is not None:
+            with self._pool_lock:
+                state_t = (self._pool_start or 0.0) + self._pool.t
+                if abs(t - state_t) > POOL_SAMPLE_WINDOW:
+                    raise ValueError(f"the pool is simulated: only its current state (t = {state_t:.3f} s) can be "
+                                     f"sampled, not t = {t:.3f} s (use a zero stamp for now)")
+                return self._pool.sample(x, y, self._pool.t)
+        raise ValueError(f"unknown surface {surface!r}; known surfaces: {', '.join(self.surfaces)}")
 
     def disturb(self, target: str, x: float, y: float, radius: float, strength: float) -> str:
         """Disturb a water body; raises ValueError when it cannot be (the ocean is procedural)."""
@@ -121,8 +309,15 @@ class World:
                 raise ValueError(f"{name} must be finite, got {value}")
         if radius <= 0.0:
             raise ValueError(f"radius must be > 0 m, got {radius}")
+        if target == OCEAN and self._ripples is not None:
+            self._ripples.disturb(x, y, radius, strength)
+            return f"ripples on the ocean at ({x:g}, {y:g}), radius {radius:g} m, strength {strength:g} m"
         if target == OCEAN:
-            raise ValueError("the ocean is procedural (a function of time) and cannot be disturbed; "
-                             "disturb an interactive water body instead")
+            raise ValueError("the ocean is procedural (a function of time) and cannot be disturbed without its "
+                             "ripple layer (ocean.ripples.enabled)")
+        if target == POOL and self._pool is not None:
+            with self._pool_lock:
+                self._pool.disturb(x, y, radius, strength)
+            return f"pool disturbed at ({x:g}, {y:g}), radius {radius:g} m, strength {strength:g} m"
         raise ValueError(f"unknown target {target!r}; known targets: {', '.join(self.surfaces)}")
 

@@ -2,9 +2,9 @@
 import argparse
 import sys
 
-from water_sim.bench import node, ocean
+from water_sim.bench import node, ocean, pool
 
-BENCHES = {"ocean": ocean.run, "node": node.run}
+BENCHES = {"ocean": ocean.run, "node": node.run, "pool": pool.run}
 
 
 def main(argv=None) -> int:

@@ -7,7 +7,7 @@ import array
 
 import numpy as np
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import Pose
+from geometry_msgs.msg import Pose, PoseArray
 from nav_msgs.msg import MapMetaData
 from sensor_msgs.msg import Image, PointCloud2, PointField
 from std_msgs.msg import Header
@@ -85,3 +85,15 @@ def float64_array(values) -> array.array:
     out = array.array("d")
     out.frombytes(np.ascontiguousarray(values, dtype=np.float64).tobytes())
     return out
+
+
+def body_poses(positions, hdr: Header) -> PoseArray:
+    """geometry_msgs/PoseArray of the floating bodies, ascending body id (bodies stay upright: identity
+    orientation)."""
+    poses = []
+    for x, y, z in positions:
+        pose = Pose()
+        pose.position.x, pose.position.y, pose.position.z = float(x), float(y), float(z)
+        pose.orientation.w = 1.0
+        poses.append(pose)
+    return PoseArray(header=hdr, poses=poses)

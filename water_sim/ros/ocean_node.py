@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import PoseArray
 from nav_msgs.msg import MapMetaData
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
@@ -24,10 +25,10 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image, PointCloud2
 from std_srvs.srv import SetBool, Trigger
-from water_sim_interfaces.srv import Disturb, SampleSurface
+from water_sim_interfaces.srv import Disturb, RemoveBody, SampleSurface, SpawnBody
 
 from water_sim.ros import messages
-from water_sim.ros.parameters import SPECS, ocean_config_from
+from water_sim.ros.parameters import SPECS, ocean_config_from, pool_config_from, ripple_config_from
 from water_sim.world import OceanSnapshot, World
 
 MAX_SERVICE_POINTS = 1_000_000
@@ -48,7 +49,8 @@ class OceanNode(Node):
         for spec in SPECS:
             self.declare_parameter(spec.name, spec.default, spec.descriptor())
         self._values = {spec.name: self.get_parameter(spec.name).value for spec in SPECS}
-        self._world = World(ocean_config_from(self._values))
+        self._world = World(ocean_config_from(self._values), pool_config_from(self._values),
+                            ripple_config_from(self._values))
         # Queries run in their own callback group (a second executor thread, the world's query model), so they do
         # not wait for the frame being made; everything else is mutually exclusive in the default group.
         queries = MutuallyExclusiveCallbackGroup()
@@ -56,10 +58,16 @@ class OceanNode(Node):
         self._surface_pub = self.create_publisher(PointCloud2, "ocean/surface", SURFACE_QOS)
         self._grid_info_pub = self.create_publisher(MapMetaData, "ocean/grid_info", LATCHED_QOS)
         self._stats_pub = self.create_publisher(DiagnosticArray, "stats", 10)
+        self._pool_height_pub = self.create_publisher(Image, "pool/height", SURFACE_QOS)
+        self._pool_surface_pub = self.create_publisher(PointCloud2, "pool/surface", SURFACE_QOS)
+        self._pool_grid_info_pub = self.create_publisher(MapMetaData, "pool/grid_info", LATCHED_QOS)
         self.create_service(SampleSurface, "sample_surface", self._on_sample_surface, callback_group=queries)
         self.create_service(Disturb, "disturb", self._on_disturb)
         self.create_service(Trigger, "reset", self._on_reset)
         self.create_service(SetBool, "pause", self._on_pause)
+        self.create_service(SpawnBody, "spawn_body", self._on_spawn_body)
+        self.create_service(RemoveBody, "remove_body", self._on_remove_body)
+        self._bodies_pub = self.create_publisher(PoseArray, "bodies", 10)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self._stats = _Stats()
         self._ahead = None
@@ -90,6 +98,11 @@ class OceanNode(Node):
         start = time.perf_counter()
         self._height_pub.publish(frame.height)
         self._surface_pub.publish(frame.surface)
+        if frame.pool_height is not None:
+            self._pool_height_pub.publish(frame.pool_height)
+            self._pool_surface_pub.publish(frame.pool_surface)
+        self._bodies_pub.publish(messages.body_poses(
+            [body.position for _, _, body in self._world.bodies()], frame.height.header))
         publish_ms = frame.convert_ms + 1e3 * (time.perf_counter() - start)
         # States follow each other at exactly one period while the node keeps up (a late tick must not push the
         # cadence back); when it has fallen more than a period behind, the next state is a period from now.
@@ -102,17 +115,25 @@ class OceanNode(Node):
 
     def _frame(self, t: float) -> "_Frame":
         snapshot = self._world.step(t)
+        pool = self._world.step_pool(t)
         start = time.perf_counter()
         hdr = messages.header(snapshot.t, self._values["frame_id"])
         height = messages.height_image(snapshot.height_map, hdr)
         surface = messages.surface_cloud(snapshot.grid, hdr)
-        return _Frame(snapshot, height, surface, 1e3 * (time.perf_counter() - start))
+        pool_height = pool_surface = None
+        if pool is not None:
+            pool_hdr = messages.header(pool.t, self._values["frame_id"])
+            pool_height = messages.height_image(pool.height_map, pool_hdr)
+            pool_surface = messages.surface_cloud(pool.grid, pool_hdr)
+        return _Frame(snapshot, height, surface, pool_height, pool_surface, 1e3 * (time.perf_counter() - start))
 
     def _sim_time(self) -> bool:
         return bool(self.get_parameter("use_sim_time").value)
 
     def _publish_grid_info(self) -> None:
         self._grid_info_pub.publish(messages.grid_info(self._world.ocean.geometry, self._now()))
+        if self._world.pool is not None:
+            self._pool_grid_info_pub.publish(messages.grid_info(self._world.pool.geometry, self._now()))
 
     def _status_values(self, t: float) -> dict[str, str]:
         cfg = self._world.ocean_config
@@ -143,11 +164,35 @@ class OceanNode(Node):
             messages.float64_array(sample.velocity[:, k]) for k in range(3))
         return response
 
+    def _on_spawn_body(self, request, response):
+        position = (request.pose.position.x, request.pose.position.y, request.pose.position.z)
+        velocity = (request.twist.linear.x, request.twist.linear.y, request.twist.linear.z)
+        try:
+            response.id = self._world.spawn_body(request.surface or "pool", request.shape, request.size,
+                                                 request.density, position, velocity, request.name, self._now())
+        except ValueError as error:
+            response.id = -1
+            return self._refuse(response, "spawn_body", error)
+        response.success = True
+        response.message = f"body {response.id} ({request.shape}) on the {request.surface or 'pool'}"
+        self._ahead = None
+        return response
+
+    def _on_remove_body(self, request, response):
+        try:
+            response.message = self._world.remove_body(request.id)
+        except ValueError as error:
+            return self._refuse(response, "remove_body", error)
+        response.success = True
+        self._ahead = None
+        return response
+
     def _on_disturb(self, request, response):
         try:
             response.message = self._world.disturb(request.target, request.x, request.y, request.radius,
                                                    request.strength)
             response.accepted = True
+            self._ahead = None   # the frame made ahead predates the disturbance
         except ValueError as error:
             response.accepted = False
             response.message = str(error)
@@ -157,6 +202,7 @@ class OceanNode(Node):
     def _on_reset(self, request, response):
         response.message = self._world.reset()
         response.success = True
+        self._ahead = None
         return response
 
     def _on_pause(self, request, response):
@@ -186,7 +232,15 @@ class OceanNode(Node):
             rate = float(candidate["publish_rate"])
             if not (math.isfinite(rate) and rate > 0.0):
                 raise ValueError(f"publish_rate must be > 0 Hz, got {rate}")
-            self._world.configure_ocean(ocean_config_from(candidate))
+            ocean, pool = ocean_config_from(candidate), pool_config_from(candidate)
+            ripples = ripple_config_from(candidate)
+            if pool is not None:
+                pool.build()   # validate everything before anything changes
+            if ripples is not None:
+                ripples.build(ocean.geometry)
+            self._world.configure_ocean(ocean)
+            self._world.configure_ripples(ripples)
+            self._world.configure_pool(pool)
         except ValueError as error:
             self.get_logger().warning(f"parameter change refused: {error}")
             return SetParametersResult(successful=False, reason=str(error))
@@ -196,7 +250,8 @@ class OceanNode(Node):
             self._timer.cancel()
             self.destroy_timer(self._timer)
             self._timer = self.create_timer(1.0 / rate, self._on_timer)
-        if any(candidate[k] != old[k] for k in ("ocean.grid_size", "ocean.patch_size", "ocean.model")):
+        if any(candidate[k] != old[k] for k in candidate if k.startswith(("pool.", "ocean.grid_size",
+                                                                          "ocean.patch_size", "ocean.model"))):
             self._publish_grid_info()
         return SetParametersResult(successful=True)
 
@@ -212,6 +267,8 @@ class _Frame:
     snapshot: OceanSnapshot
     height: Image
     surface: PointCloud2
+    pool_height: Image | None
+    pool_surface: PointCloud2 | None
     convert_ms: float
 
 

@@ -11,6 +11,7 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from water_sim.surfaces.ocean import OCEAN_MODELS, OceanConfig
 from water_sim.surfaces.sea_state import SPECTRUM_NAMES, SeaState
 from water_sim.surfaces.spreading import SPREADING_NAMES
+from water_sim.world import POOL_BOUNDARIES, PoolConfig, RippleConfig
 
 
 @dataclass(frozen=True)
@@ -43,6 +44,8 @@ class Spec:
 
 _SEA = SeaState()
 _OCEAN = OceanConfig()
+_POOL = PoolConfig()
+_RIPPLES = RippleConfig()
 
 SPECS = (
     Spec("ocean.model", _OCEAN.model, "Ocean surface model", choices=OCEAN_MODELS),
@@ -64,11 +67,25 @@ SPECS = (
     Spec("ocean.patch_size", _OCEAN.patch_size, "Side length L of the periodic patch (m)", 1.0, 100_000.0),
     Spec("ocean.wave_count", _OCEAN.wave_count, "Number of waves W (gerstner, sinusoid)", 1, 1024, step=1),
     Spec("ocean.sharpness", _OCEAN.sharpness, "Crest sharpening exponent k (sinusoid; 1 = plain)", 1, 16, step=1),
+    Spec("ocean.ripples.enabled", False, "Simulate a ripple layer on the ocean (disturb target 'ocean')"),
+    Spec("ocean.ripples.extent", _RIPPLES.extent, "Side of the square ripple region around the patch centre (m)",
+         0.1, 100_000.0),
+    Spec("ocean.ripples.depth", _RIPPLES.depth, "Depth setting the ripples' wave speed sqrt(g depth) (m)", 0.01,
+         100.0),
+    Spec("pool.enabled", False, "Simulate the interactive height-field pool (topics pool/*)"),
+    Spec("pool.size_x", _POOL.size_x, "Pool length along x (m)", 0.1, 1000.0),
+    Spec("pool.size_y", _POOL.size_y, "Pool width along y (m)", 0.1, 1000.0),
+    Spec("pool.resolution", _POOL.resolution, "Pool cell size (m)", 0.001, 10.0),
+    Spec("pool.depth", _POOL.depth, "Still-water depth of the pool (m); wave speed sqrt(g depth)", 0.01, 100.0),
+    Spec("pool.damping", _POOL.damping, "Damping rate of the pool's vertical velocity (1/s)", 0.0, 100.0),
+    Spec("pool.boundary", _POOL.boundary, "Pool walls: reflect (volume conserved) or absorb (Mur)",
+         choices=POOL_BOUNDARIES),
+    Spec("pool.origin_x", _POOL.origin[0], "x of the pool's minimum corner in frame_id (m)", -1e6, 1e6),
+    Spec("pool.origin_y", _POOL.origin[1], "y of the pool's minimum corner in frame_id (m)", -1e6, 1e6),
     Spec("publish_rate", 30.0, "Publish rate of the surface topics (Hz, in the node's clock)", 0.1, 240.0),
     Spec("frame_id", "world", "frame_id of every published header"),
 )
 
-OCEAN_PARAMETER_NAMES = tuple(s.name for s in SPECS if s.name.startswith("ocean."))
 
 
 def ocean_config_from(values: dict) -> OceanConfig:
@@ -87,3 +104,20 @@ def ocean_config_from(values: dict) -> OceanConfig:
                        patch_size=float(values["ocean.patch_size"]), choppiness=float(values["ocean.choppiness"]),
                        seed=int(values["ocean.seed"]), wave_count=int(values["ocean.wave_count"]),
                        sharpness=int(values["ocean.sharpness"]))
+
+
+def pool_config_from(values: dict) -> PoolConfig | None:
+    """PoolConfig from parameter values (None when the pool is disabled)."""
+    if not values["pool.enabled"]:
+        return None
+    return PoolConfig(size_x=float(values["pool.size_x"]), size_y=float(values["pool.size_y"]),
+                      resolution=float(values["pool.resolution"]), depth=float(values["pool.depth"]),
+                      damping=float(values["pool.damping"]), boundary=values["pool.boundary"],
+                      origin=(float(values["pool.origin_x"]), float(values["pool.origin_y"])))
+
+
+def ripple_config_from(values: dict) -> RippleConfig | None:
+    """RippleConfig from parameter values (None when the ripple layer is disabled)."""
+    if not values["ocean.ripples.enabled"]:
+        return None
+    return RippleConfig(extent=float(values["ocean.ripples.extent"]), depth=float(values["ocean.ripples.depth"]))

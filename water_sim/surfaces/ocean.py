@@ -4,6 +4,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 
+from water_sim.surfaces.base import PatchGeometry
 from water_sim.surfaces.fft_ocean import MAX_CHOPPINESS, FFTOcean
 from water_sim.surfaces.lattice import check_patch, draw_components
 from water_sim.surfaces.procedural import ProceduralSurface
@@ -39,6 +40,13 @@ class OceanConfig:
 
     def with_changes(self, **changes) -> "OceanConfig":
         return replace(self, **changes)
+
+    @property
+    def geometry(self) -> PatchGeometry:
+        """The patch the built ocean will cover (centred on the frame origin unless ``origin`` is given)."""
+        origin = (-0.5 * self.patch_size, -0.5 * self.patch_size) if self.origin is None else self.origin
+        return PatchGeometry((float(origin[0]), float(origin[1])), self.patch_size / self.grid_size,
+                             (self.grid_size, self.grid_size))
 
 
 def build_ocean(config: OceanConfig) -> ProceduralSurface:

@@ -1,0 +1,160 @@
+"""Floating bodies against Archimedes (rho_b V = rho_w V_submerged), free sinking, the volume conservation of the
+Mueller-Fischer coupling, and floating on a procedural ocean."""
+import math
+
+import numpy as np
+import pytest
+
+from water_sim.constants import GRAVITY
+from water_sim.surfaces.bodies import BodySystem
+from water_sim.surfaces.fft_ocean import FFTOcean
+from water_sim.surfaces.heightfield import HeightField
+from water_sim.surfaces.sea_state import SeaState
+
+
+def _run(system, body_id, t_end, every=0.02):
+    z = []
+    for k in range(1, int(round(t_end / every)) + 1):
+        system.advance_to(k * every)
+        z.append(system.bodies[body_id].position[2])
+    return np.array(z)
+
+
+def test_box_of_half_water_density_floats_half_submerged_and_stops_bobbing():
+    """Archimedes: rho_b lx ly lz = rho_w lx ly draft, so draft = lz / 2 for rho_b = 500. Released at rest with its
+    bottom at the rest level it bobs, radiates waves and settles. The draft is measured from the pool's mean level
+    (the water level away from the body), not from the model's columns under it. Tolerance 2%: the residual
+    bobbing after 12 s is < 1 mm (0.4% of the draft); the footprint's covered-area weights make the discrete
+    waterplane area exact."""
+    hf = HeightField(20.0, 20.0, 0.1, 1.0, damping=0.2)
+    system = BodySystem(hf)
+    lz = 0.5
+    box = system.spawn("box", (1.0, 1.0, lz), 500.0, (10.0, 10.0, 0.5 * lz))
+    z = _run(system, box, 12.0)
+    draft = hf.mean_level - system.bodies[box].bottom
+    assert draft == pytest.approx(0.5 * lz, rel=0.02)
+    early, late = np.ptp(z[:100]), np.ptp(z[-100:])     # first and last 2 s
+    assert late < 0.05 * early
+
+
+def test_sphere_of_half_water_density_floats_with_its_centre_at_the_waterline():
+    """Half the volume submerged: the waterline passes through the centre. Tolerance 0.03 R: the chord-per-column
+    volume of a 20-cell-wide sphere errs by ~1% of 4/3 pi R^3, which moves the equilibrium by
+    dV / (pi R^2) ~ 0.013 R."""
+    hf = HeightField(10.0, 10.0, 0.05, 1.0, damping=0.5)
+    system = BodySystem(hf)
+    radius = 0.5
+    ball = system.spawn("sphere", radius, 500.0, (5.0, 5.0, 0.0))
+    _run(system, ball, 15.0, every=0.5)
+    body = system.bodies[ball]
+    assert body.position[2] - hf.mean_level == pytest.approx(0.0, abs=0.03 * radius)
+    assert system.submerged_volume(ball) / body.volume == pytest.approx(0.5, abs=0.02)
+
+
+def test_dense_body_sinks_and_rests_on_the_floor():
+    """rho_b = 2000, released at rest fully submerged in still water: the net force is (rho_b - rho_w) V g down, so
+    it starts at g (1 - rho_w / rho_b) = g / 2 down (drag is 0 at rest), keeps speeding up (its drag-limited
+    terminal speed sqrt(2 (rho_b - rho_w) g lz / (rho_w Cd)) = 2.4 m/s is not reached in the 0.55 m fall) and
+    ends resting on the floor z = -depth."""
+    hf = HeightField(6.0, 6.0, 0.1, 1.0)
+    system = BodySystem(hf)
+    box = system.spawn("box", (0.3, 0.3, 0.3), 2000.0, (3.0, 3.0, -0.3))
+    vz = [0.0]
+    for _ in range(15):
+        system.step(1)
+        vz.append(system.bodies[box].velocity[2])
+    # First step: exactly -g/2 (water at rest, symplectic Euler); 1e-9 is float64 round-off.
+    assert vz[1] / hf.time_step == pytest.approx(-0.5 * GRAVITY, rel=1e-9)
+    accel = np.diff(vz) / hf.time_step
+    assert np.all(accel < -0.3 * GRAVITY) and np.all(accel >= -0.5 * GRAVITY * (1 + 1e-9))
+    system.advance_to(5.0)
+    body = system.bodies[box]
+    assert body.bottom == pytest.approx(-1.0, abs=1e-12) and body.velocity[2] == 0.0
+
+
+def test_dropped_body_splashes_and_the_coupling_conserves_volume():
+    """A box dropped from 0.3 m hits the water at sqrt(2 g 0.3) = 2.4 m/s and pushes its displaced volume into the
+    ring around it: waves of several mm at least (threshold 5 mm; measured 0.21 m, the 1-cell ring takes the
+    0.15 m^3 within a few steps). Total water volume is only moved, so it stays at its initial value up to
+    round-off: 1e-8 m^3 is 1e-6 of the moved volume (measured 3e-10 m^3)."""
+    hf = HeightField(10.0, 10.0, 0.1, 1.0)
+    system = BodySystem(hf)
+    v0 = hf.total_volume()
+    box = system.spawn("box", (0.8, 0.8, 0.4), 600.0, (5.0, 5.0, 0.5))
+    max_u = 0.0
+    for k in range(1, 101):
+        system.advance_to(0.02 * k)
+        max_u = max(max_u, float(np.abs(hf.height).max()))
+    assert max_u > 5e-3
+    assert abs(hf.total_volume() - v0) < 1e-8
+    assert system.bodies[box].bottom < 0.0                    # it did go in
+    system.remove(box)                                        # its displaced water comes back, volume unchanged
+    assert abs(hf.total_volume() - v0) < 1e-8
+
+
+def test_very_light_body_stays_finite():
+    """Density 1 kg/m^3: hydrostatic frequency sqrt(rho_w g / (rho_b lz)) ~ 313 rad/s, far beyond the water step;
+    the body sub-steps (and drag is implicit), so it floats with draft lz rho_b / rho_w = 0.1 mm instead of
+    blowing up."""
+    hf = HeightField(6.0, 6.0, 0.1, 1.0, damping=0.5)
+    system = BodySystem(hf)
+    box = system.spawn("box", (0.5, 0.5, 0.1), 1.0, (3.0, 3.0, 0.2))
+    system.advance_to(4.0)
+    body = system.bodies[box]
+    assert np.isfinite(body.position).all()
+    assert hf.mean_level - body.bottom == pytest.approx(1e-4, abs=2e-3)
+
+
+def test_body_floats_on_a_procedural_ocean():
+    """On an FFT ocean (no coupling) a box of density 500 follows the surface: its centre stays at the mean water
+    level at the body and its mean draft is lz / 2. The sea (JONSWAP, U10 = 5 m/s, short fetch) has waves of
+    ~2 s period, much longer than the box's heave period 2 pi sqrt(lz / (2 g)) = 1 s, so the box follows the local
+    level quasi-statically; tolerance 0.1 lz (the heave response lags and the footprint averages the waves)."""
+    ocean = FFTOcean(SeaState(spectrum="jonswap", wind_speed=5.0, fetch=10_000.0), grid_size=64, patch_size=64.0,
+                     seed=1)
+    system = BodySystem(ocean, time_step=0.02)
+    lz = 1.0
+    box = system.spawn("box", (2.0, 2.0, lz), 500.0, (0.0, 0.0, 0.0))
+    z, water = [], []
+    for k in range(1, 401):
+        system.advance_to(0.02 * k)
+        body = system.bodies[box]
+        z.append(body.position[2])
+        water.append(ocean.sample([body.position[0]], [body.position[1]], system.t).z[0])
+    z, water = np.array(z[100:]), np.array(water[100:])      # after the 2 s release transient
+    assert np.std(water) > 0.02                               # there are waves to float on
+    assert np.mean(z) == pytest.approx(np.mean(water), abs=0.1 * lz)
+    assert np.mean(water - (z - 0.5 * lz)) == pytest.approx(0.5 * lz, abs=0.1 * lz)
+
+
+def test_spawn_and_remove_validate():
+    hf = HeightField(6.0, 6.0, 0.1, 1.0)
+    system = BodySystem(hf)
+    for args in (("cone", 0.5, 500.0, (3, 3, 0)), ("sphere", -0.5, 500.0, (3, 3, 0)),
+                 ("box", (1.0, 1.0), 500.0, (3, 3, 0)), ("box", (1.0, 1.0, 0.0), 500.0, (3, 3, 0)),
+                 ("sphere", 0.5, 0.5, (3, 3, 0)), ("sphere", 0.5, 30000.0, (3, 3, 0)),
+                 ("sphere", 0.5, 500.0, (3, math.nan, 0)), ("sphere", 0.5, 500.0, (9, 3, 0)),
+                 ("sphere", 0.5, 500.0, (3, 3, -2.0)), ("sphere", 10.0, 500.0, (3, 3, 0))):
+        with pytest.raises(ValueError):
+            system.spawn(*args)
+    assert system.bodies == {}
+    with pytest.raises(ValueError):
+        system.remove(42)
+    ball = system.spawn("sphere", 0.3, 500.0, (3.0, 3.0, 0.0), name="ball")
+    assert system.bodies[ball].mass == pytest.approx(500.0 * 4.0 / 3.0 * math.pi * 0.027)
+    system.bodies[ball].velocity[:] = math.nan                # a corrupted state is refused, not integrated
+    with pytest.raises(ValueError, match="non-finite"):
+        system.step(1)
+    assert system.remove(ball).name == "ball" and system.bodies == {}
+
+
+def test_pool_walls_stop_a_drifting_body():
+    """No horizontal force pushes a body back, so a box sliding towards a wall is stopped there (inelastic contact)
+    with its footprint inside the pool; it keeps floating (the wall does not change its draft)."""
+    hf = HeightField(6.0, 4.0, 0.1, 1.0, damping=0.5)
+    system = BodySystem(hf)
+    box = system.spawn("box", (0.6, 0.6, 0.4), 500.0, (5.0, 2.0, 0.0), velocity=(3.0, 0.0, 0.0))
+    system.advance_to(3.0)
+    body = system.bodies[box]
+    assert body.position[0] <= 6.0 - 0.3 and body.velocity[0] <= 0.0
+    assert np.isfinite(body.position).all() and -0.4 < body.bottom < 0.0

@@ -1,0 +1,70 @@
+"""The ripple layer over the procedural ocean: superposition, region, absorbing edges, queries (no ROS)."""
+import numpy as np
+import pytest
+
+from water_sim.surfaces.ocean import OceanConfig, build_ocean
+from water_sim.world import POOL_SAMPLE_WINDOW, RippleConfig, World
+
+OCEAN = OceanConfig(grid_size=64, patch_size=128.0, choppiness=0.0, seed=4)
+RIPPLES = RippleConfig(extent=40.0, depth=2.0)
+
+
+def disturbed_world():
+    world = World(OCEAN, ripple_config=RIPPLES)
+    world.step(10.0)
+    world.disturb("ocean", 0.0, 0.0, 1.5, 0.3)
+    return world
+
+
+def test_published_ocean_is_the_ocean_plus_the_ripples_inside_their_region():
+    world = disturbed_world()
+    snap = world.step(11.0)
+    ocean = build_ocean(OCEAN)
+    pure = ocean.height_map(11.0)
+    ripple = snap.height_map - pure
+    r, c = world._ripples.offset
+    n = world._ripples.geometry.shape[0]
+    assert n == 20 and (r, c) == (22, 22)            # 40 m of 2 m cells, centred on the 64-cell patch
+    inside = np.zeros(pure.shape, bool)
+    inside[r:r + n, c:c + n] = True
+    assert np.abs(ripple[~inside]).max() == 0.0       # nothing changes outside the region
+    assert np.abs(ripple[inside]).max() > 1e-3        # the ring of the disturbance, 1 s later
+    # Exactly the height field's state, cell by cell (float32 addition).
+    assert np.allclose(ripple[inside].reshape(n, n), world._ripples.field.height, atol=1e-6)
+    assert np.allclose(snap.grid.z - ocean.grid(11.0).z, ripple, atol=1e-6)
+
+
+def test_ocean_queries_include_the_ripples_at_their_current_time_only():
+    world = disturbed_world()
+    snap = world.step(10.5)
+    x, y = np.array([0.0, 2.0, 60.0]), np.array([0.0, -1.0, 60.0])
+    with_ripples = world.sample("ocean", x, y, snap.t)
+    pure = build_ocean(OCEAN).sample(x, y, snap.t)
+    z, _, _, w = world._ripples.field.bilinear(x[:2], y[:2])
+    assert np.allclose(with_ripples.z[:2], pure.z[:2] + z, atol=1e-9)
+    assert with_ripples.z[2] == pure.z[2]             # outside the region
+    assert np.allclose(with_ripples.velocity[:2, 2], pure.velocity[:2, 2] + w)
+    assert np.allclose(np.linalg.norm(with_ripples.normal, axis=1), 1.0)
+    later = world.sample("ocean", x, y, snap.t + 5 * POOL_SAMPLE_WINDOW)
+    assert np.array_equal(later.z, build_ocean(OCEAN).sample(x, y, snap.t + 5 * POOL_SAMPLE_WINDOW).z)
+
+
+def test_ripples_leave_through_the_open_edges():
+    world = disturbed_world()
+    world.step(10.2)
+    early = world._ripples.field.energy()
+    world.step(40.0)
+    # c = 4.4 m/s crosses the 40 m region in 9 s; after 30 s the absorbing edges (and 0.2/s damping: e^-12 on the
+    # energy) leave far less than 1% of it.
+    assert world._ripples.field.energy() < 1e-2 * early
+
+
+def test_bad_ripple_settings_are_refused():
+    with pytest.raises(ValueError):
+        World(OCEAN, ripple_config=RippleConfig(extent=1000.0))    # larger than the patch
+    with pytest.raises(ValueError):
+        World(OCEAN, ripple_config=RippleConfig(extent=2.0))       # a single cell
+    world = World(OCEAN, ripple_config=RIPPLES)
+    world.step(0.0)
+    with pytest.raises(ValueError):
+        world.disturb("ocean", 50.0, 0.0, 1.0, 0.1)                # outside the ripple region
