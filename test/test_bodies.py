@@ -158,3 +158,19 @@ def test_pool_walls_stop_a_drifting_body():
     body = system.bodies[box]
     assert body.position[0] <= 6.0 - 0.3 and body.velocity[0] <= 0.0
     assert np.isfinite(body.position).all() and -0.4 < body.bottom < 0.0
+
+
+def test_a_body_smaller_than_the_ocean_cells_still_floats_at_its_archimedes_draft():
+    # A flat 2 m-cell ocean and a 0.5 m sphere of density 500: half its volume submerged puts its centre at the
+    # waterline (the fine footprint sees the sphere; the ocean's own columns would miss it).
+    import numpy as np
+    from water_sim.surfaces.bodies import BodySystem
+    from water_sim.surfaces.fft_ocean import FFTOcean
+    flat = FFTOcean.from_amplitudes(np.zeros((32, 32), complex), 64.0)
+    system = BodySystem(flat)
+    body_id = system.spawn("sphere", (0.5,), 500.0, (0.3, -0.7, 0.2))
+    system.advance_to(30.0)
+    centre = system.bodies[body_id].position[2]
+    # 8 columns across: the column sum of the sphere's chords is within ~3% of 4/3 pi r^3 (depends on where the
+    # columns fall), which moves the centre by up to ~2% of r (volume near the waterline ~ pi r^2 per metre).
+    assert abs(centre) < 0.025 * 0.5

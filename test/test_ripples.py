@@ -68,3 +68,36 @@ def test_bad_ripple_settings_are_refused():
     world.step(0.0)
     with pytest.raises(ValueError):
         world.disturb("ocean", 50.0, 0.0, 1.0, 0.1)                # outside the ripple region
+
+
+def test_a_body_dropped_on_the_ocean_makes_ripples_and_floats():
+    world = World(OCEAN, ripple_config=RIPPLES)
+    world.step(10.0)
+    body = world.spawn_body("ocean", "box", (2.0, 2.0, 1.0), 500.0, (0.0, 0.0, 1.5), (0.0, 0.0, 0.0), "crate",
+                            now=10.0)
+    field = world._ripples.field
+    for k in range(1, 61):
+        world.step(10.0 + k / 20.0)           # 3 s at 20 Hz
+    # The splash: waves around the body (the layer is open: its volume is not conserved, waves leave it).
+    assert np.abs(field.height).max() > 0.01
+    [(body_id, surface, box)] = world.bodies()
+    assert body_id == body and surface == "ocean" and np.isfinite(box.position).all()
+    # Floating (density 500: half submerged) on a sea with Hs ~ 2 m: its centre stays within the waves' reach.
+    assert abs(box.position[2]) < 3.0
+
+
+def test_body_coupling_moves_ripple_water_without_creating_any():
+    from water_sim.surfaces.bodies import BodySystem
+    from water_sim.surfaces.ripples import RippledOcean, RippleLayer, couple_bodies
+    ocean = build_ocean(OCEAN)
+    ripples = RippleLayer(ocean.geometry, 40.0, 2.0)
+    bodies = BodySystem(RippledOcean(ocean, ripples))
+    bodies.spawn("sphere", (1.0,), 300.0, (1.0, -2.0, 0.0))
+    for _ in range(20):
+        bodies.step(5)
+        before = ripples.field.total_volume()
+        couple_bodies(ripples, bodies, ocean)
+        # apply_volume_change lowers the footprint and raises the ring by the same volume (float32 sums).
+        assert ripples.field.total_volume() == pytest.approx(before, abs=1e-5)
+        ripples.field.step(5)
+    assert np.abs(ripples.field.height).max() > 1e-3

@@ -18,11 +18,13 @@ from water_sim.surfaces.bodies import BodySystem, RigidBody
 from water_sim.surfaces.heightfield import HeightField
 from water_sim.surfaces.ocean import OceanConfig, build_ocean
 from water_sim.surfaces.procedural import ProceduralSurface
-from water_sim.surfaces.ripples import RippleLayer
+from water_sim.surfaces.ripples import RippledOcean, RippleLayer, couple_bodies
 
 OCEAN = "ocean"
 POOL = "pool"
 POOL_BOUNDARIES = ("reflect", "absorb")
+OCEAN_BODY_STEP = 0.05
+"""s: step of the bodies floating on the ocean."""
 POOL_SAMPLE_WINDOW = 0.1
 """s: the pool and the ripples are simulated, only their current state exists; a query stamp must lie this close
 to it (farther from it the ocean is sampled without its ripples)."""
@@ -130,7 +132,7 @@ class World:
             self._ripples = ripples
             self._latest = None
             if self._ocean_bodies is not None:   # the bodies float on, on the new sea
-                self._ocean_bodies.surface = ocean
+                self._ocean_bodies.surface = self._ocean_surface_for_bodies()
 
     def configure_ripples(self, config: RippleConfig | None) -> None:
         """Replace (or remove) the ripple layer; new ripples start at rest. Built first: on error nothing
@@ -140,6 +142,12 @@ class World:
         ripples = None if config is None else config.build(self._ocean.geometry)
         with self._step_lock, self._query_lock:
             self._ripples, self._ripple_config, self._latest = ripples, config, None
+            if self._ocean_bodies is not None:
+                self._ocean_bodies.surface = self._ocean_surface_for_bodies()
+
+    def _ocean_surface_for_bodies(self):
+        """(step lock held) What bodies on the ocean float on: the ocean, with its ripples when there are any."""
+        return self._ocean if self._ripples is None else RippledOcean(self._ocean, self._ripples)
 
     def configure_pool(self, config: PoolConfig | None) -> None:
         """Replace (or remove, with None) the pool; a new pool starts at rest. Built first: on error nothing
@@ -205,6 +213,8 @@ class World:
             start = time.perf_counter()
             if self._ocean_bodies is not None and t > self._ocean_bodies_origin + self._ocean_bodies.t:
                 self._ocean_bodies.advance_to(t - self._ocean_bodies_origin)
+                if self._ripples is not None:
+                    couple_bodies(self._ripples, self._ocean_bodies, self._ocean)
             grid = self._ocean.grid(t)
             height = self._ocean.height_map(t)
             if self._ripples is not None:
@@ -247,7 +257,10 @@ class World:
             with self._step_lock:
                 if self._ocean_bodies is None:
                     self._ocean_bodies_origin = validate_time(now)
-                    self._ocean_bodies = BodySystem(self._ocean, surface_time_origin=self._ocean_bodies_origin)
+                    # 20 Hz body steps: each samples the ocean at a new time (one FFT of its sampling grid);
+                    # bodies sub-step themselves where their heave period needs it.
+                    self._ocean_bodies = BodySystem(self._ocean_surface_for_bodies(), time_step=OCEAN_BODY_STEP,
+                                                    surface_time_origin=self._ocean_bodies_origin)
                 local = self._ocean_bodies.spawn(shape, size, density, position, velocity, name)
         else:
             raise ValueError(f"unknown surface {surface!r}; known surfaces: {', '.join(self.surfaces)}")

@@ -44,6 +44,7 @@ HEAVE_DAMPING_RATIO = 0.1
 DEFAULT_TIME_STEP = 0.01         # s, bodies on a surface without its own step (procedural oceans)
 MAX_OMEGA_DT = 0.5               # omega dt per body sub-step: symplectic Euler is stable below 2, accurate below ~0.5
 MAX_SUBSTEPS = 64
+FOOTPRINT_COLUMNS = 8            # columns across a body on a surface without its own columns (see footprint)
 
 
 @dataclass
@@ -90,6 +91,7 @@ class Footprint:
     ys: np.ndarray
     weight: np.ndarray
     half_chord: np.ndarray | None
+    cell: float        # column spacing (m)
 
 
 def _finite_vector(name: str, value, n: int) -> np.ndarray:
@@ -191,9 +193,16 @@ class BodySystem:
 
     # --- geometry ---------------------------------------------------------------------------------------
 
-    def footprint(self, body: RigidBody) -> Footprint:
+    def footprint(self, body: RigidBody, cell: float | None = None) -> Footprint:
+        """The columns under the body. On a HeightField its own cells; on other surfaces (sampled anywhere)
+        columns of ``cell`` metres, by default the surface's cells refined so that the body spans at least
+        FOOTPRINT_COLUMNS of them (a 1 m buoy on a 1 m ocean grid would otherwise be seen by one column)."""
         geometry = self.surface.geometry
         res = geometry.resolution
+        if cell is not None:
+            res = float(cell)
+        elif not self.coupled:
+            res = min(res, 2.0 * min(body.half_extent[:2]) / FOOTPRINT_COLUMNS)
         ox, oy = geometry.origin
         hx, hy, _ = body.half_extent
         x, y = float(body.position[0]), float(body.position[1])
@@ -209,10 +218,11 @@ class BodySystem:
         ys = oy + (np.arange(i0, i1) + 0.5) * res
         if body.shape == "box":
             weight = _overlap(ys, 0.5 * res, y - hy, y + hy)[:, None] * _overlap(xs, 0.5 * res, x - hx, x + hx)
-            return Footprint(i0, j0, xs, ys, weight, None)
+            return Footprint(i0, j0, xs, ys, weight, None, res)
         r2 = (xs[None, :] - x) ** 2 + (ys[:, None] - y) ** 2
         chord2 = hx * hx - r2
-        return Footprint(i0, j0, xs, ys, (chord2 > 0.0).astype(np.float64), np.sqrt(np.maximum(chord2, 0.0)))
+        return Footprint(i0, j0, xs, ys, (chord2 > 0.0).astype(np.float64), np.sqrt(np.maximum(chord2, 0.0)),
+                         res)
 
     def _column_extent(self, body: RigidBody, fp: Footprint, z: float):
         """(bottom, height) of the body per footprint column with its centre at height z."""
@@ -246,8 +256,8 @@ class BodySystem:
     def _advance_body(self, body: RigidBody):
         """One step of one body; returns the new (position, velocity) without changing the body."""
         dt = self.time_step
-        res2 = self.surface.geometry.resolution ** 2
         fp = self.footprint(body)
+        res2 = fp.cell ** 2
         water, water_w, water_vel = self._water(fp)
         m = body.mass
         pos = body.position.copy()
@@ -370,6 +380,25 @@ class BodySystem:
             self.surface.advance_to(t)
         self._t = max(self._t, t)
 
+    def displaced_below(self, body: RigidBody, level_surface: WaterSurface) -> tuple[int, int, np.ndarray]:
+        """(row, col, heights): the body's volume per column of the surface's own cells (m of water column)
+        below ``level_surface`` (sampled at the bodies' time): what a ripple layer over a procedural ocean is
+        coupled with, the ocean itself being the still level (as the pool's mean level is for a pool). Computed on
+        the body's fine footprint and summed into the surface's cells, so bodies smaller than a cell count too."""
+        fp = self.footprint(body)
+        shape = (fp.ys.size, fp.xs.size)
+        if shape[0] == 0 or shape[1] == 0:
+            return 0, 0, np.zeros((0, 0))
+        gx, gy = np.meshgrid(fp.xs, fp.ys)
+        level = level_surface.sample(gx, gy, self._surface_time_origin + self._t).z.reshape(shape)
+        fine = self.submerged_heights(body, fp, level) * (fp.cell / self.surface.geometry.resolution) ** 2
+        geometry = self.surface.geometry
+        rows = np.floor((fp.ys - geometry.origin[1]) / geometry.resolution).astype(np.int64)
+        cols = np.floor((fp.xs - geometry.origin[0]) / geometry.resolution).astype(np.int64)
+        out = np.zeros((rows.max() - rows.min() + 1, cols.max() - cols.min() + 1))
+        np.add.at(out, ((rows - rows.min())[:, None], (cols - cols.min())[None, :]), fine)
+        return int(rows.min()), int(cols.min()), out
+
     def submerged_volume(self, body_id: int) -> float:
         """The body's submerged volume (m^3) in the current water."""
         if body_id not in self._bodies:
@@ -377,4 +406,4 @@ class BodySystem:
         body = self._bodies[body_id]
         fp = self.footprint(body)
         water, _, _ = self._water(fp)
-        return float(self.submerged_heights(body, fp, water).sum()) * self.surface.geometry.resolution ** 2
+        return float(self.submerged_heights(body, fp, water).sum()) * fp.cell ** 2

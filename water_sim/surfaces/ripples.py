@@ -13,7 +13,7 @@ import threading
 
 import numpy as np
 
-from water_sim.surfaces.base import PatchGeometry, SurfaceGrid, SurfaceSample
+from water_sim.surfaces.base import PatchGeometry, SurfaceGrid, SurfaceSample, WaterSurface, validate_points
 from water_sim.surfaces.heightfield import HeightField
 
 RIPPLE_DAMPING = 0.2
@@ -36,6 +36,7 @@ class RippleLayer:
         self.field = HeightField(n * res, n * res, res, depth, origin=origin, damping=damping, boundary="absorb")
         self.lock = threading.Lock()
         self._start: float | None = None
+        self.displaced: dict[int, tuple[int, int, np.ndarray]] = {}   # body id -> coupling state (couple_bodies)
 
     @property
     def geometry(self) -> PatchGeometry:
@@ -100,6 +101,56 @@ class RippleLayer:
         normal[inside] = np.stack(_tilted(n[:, 0], n[:, 1], n[:, 2], zx, zy), axis=-1)
         velocity[inside, 2] += w
         return SurfaceSample(z=height, normal=normal, velocity=velocity)
+
+
+class RippledOcean(WaterSurface):
+    """The ocean with its ripples, as one WaterSurface (what floating bodies on the ocean feel)."""
+
+    def __init__(self, ocean: WaterSurface, ripples: RippleLayer):
+        self.ocean = ocean
+        self.ripples = ripples
+
+    @property
+    def geometry(self) -> PatchGeometry:
+        return self.ocean.geometry
+
+    def grid(self, t: float) -> SurfaceGrid:
+        return self.ripples.add_to_grid(self.ocean.grid(t))
+
+    def sample(self, x, y, t: float) -> SurfaceSample:
+        x, y = validate_points(x, y)
+        return self.ripples.add_to_sample(self.ocean.sample(x, y, t), x, y)
+
+
+def couple_bodies(ripples: RippleLayer, bodies, ocean: WaterSurface) -> None:
+    """Bodies on the ocean make ripples: the change (since the last call) of each body's volume below the ocean
+    surface moves water out of its columns into the ring around them (HeightField.apply_volume_change, volume
+    conserved), as bodies in the pool do below its mean level. ``bodies``: a BodySystem on the (rippled) ocean."""
+    seen = set()
+    rows, cols = ripples.field.geometry.shape
+    r_off, c_off = ripples.offset
+    for body_id, body in bodies.bodies.items():
+        seen.add(body_id)
+        i0, j0, new = bodies.displaced_below(body, ocean)
+        i0, j0 = i0 - r_off, j0 - c_off            # ocean cells -> ripple cells
+        old_i0, old_j0, old = ripples.displaced.get(body_id, (i0, j0, np.zeros((0, 0))))
+        ripples.displaced[body_id] = (i0, j0, new)
+        r0, c0 = max(min(i0, old_i0), 0), max(min(j0, old_j0), 0)
+        r1 = min(max(i0 + new.shape[0], old_i0 + old.shape[0]), rows)
+        c1 = min(max(j0 + new.shape[1], old_j0 + old.shape[1]), cols)
+        if r1 <= r0 or c1 <= c0:
+            continue                                # outside the ripple region
+        delta = np.zeros((r1 - r0, c1 - c0))
+        for sign, (a, b, heights) in ((1.0, (i0, j0, new)), (-1.0, (old_i0, old_j0, old))):
+            window = delta[max(a - r0, 0):max(min(a + heights.shape[0], r1) - r0, 0),
+                           max(b - c0, 0):max(min(b + heights.shape[1], c1) - c0, 0)]
+            window += sign * heights[max(r0 - a, 0):max(r0 - a, 0) + window.shape[0],
+                                     max(c0 - b, 0):max(c0 - b, 0) + window.shape[1]]
+        if np.any(delta != 0.0):
+            with ripples.lock:
+                ripples.field.apply_volume_change(delta, (r0, c0), delta != 0.0)
+    for body_id in [i for i in ripples.displaced if i not in seen]:
+        del ripples.displaced[body_id]
 
 
 def _tilted(nx, ny, nz, slope_x, slope_y):
