@@ -104,10 +104,10 @@ class OceanNode(Node):
         self._bodies_pub.publish(messages.body_poses(
             [body.position for _, _, body in self._world.bodies()], frame.height.header))
         publish_ms = frame.convert_ms + 1e3 * (time.perf_counter() - start)
-        # States follow each other at exactly one period while the node keeps up (a late tick must not push the
-        # cadence back); when it has fallen more than a period behind, the next state is a period from now.
-        next_t = frame.snapshot.t + period if now - frame.snapshot.t < period else now + period
-        self._ahead = None if self._sim_time() else self._frame(next_t)
+        # The next state is one period after this tick (or after this state, if it is later). Keeping a fixed
+        # cadence instead (state time + period) was tried: when frames take nearly a period, the lag then grows to
+        # a period (p50 latency 2 -> 6-11 ms) and fewer frames went out (57 -> 52 Hz at 256^2 / 60 Hz).
+        self._ahead = None if self._sim_time() else self._frame(max(frame.snapshot.t, now) + period)
         self._stats.frame(frame.snapshot.compute_ms, publish_ms)
         if self._stats.due():
             self._stats_pub.publish(self._stats.message(self._status_values(frame.snapshot.t),
