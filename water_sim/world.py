@@ -78,11 +78,13 @@ class OceanSnapshot:
 
 
 class World:
-    """The water bodies of a scene.
+    """The water bodies of a scene: the procedural ocean (with an optional ripple layer), an optional pool, and
+    the bodies floating on either.
 
-    Stepping (``step``) and queries (``sample``) may run in two threads at once: each has its own instance of the
-    ocean model (same config, so the same surface; the models reuse frame buffers and are not thread-safe) and its
-    own lock, so a query does not wait for a frame being made. ``configure_ocean`` swaps both under both locks.
+    Stepping (``step``, ``step_pool``) and queries (``sample``) may run in two threads at once: the ocean has one
+    model instance for each (same config, so the same surface; the models reuse frame buffers and are not
+    thread-safe) and a lock for each, so a query does not wait for a frame being made; the simulated pool and
+    ripples have one state each, guarded by their own locks.
     """
 
     def __init__(self, ocean_config: OceanConfig | None = None, pool_config: PoolConfig | None = None,
@@ -101,8 +103,8 @@ class World:
         self._pool = None if pool_config is None else pool_config.build()
         self._pool_bodies = None if self._pool is None else BodySystem(self._pool)
         self._pool_start: float | None = None
-        # Bodies on the ocean float on the stepping ocean model (no coupling: it is procedural); created with the
-        # first such body, its time 0 at the clock time of that spawn.
+        # Bodies on the ocean float on the stepping ocean model and its ripples (they push the ripples; the
+        # procedural ocean itself never changes); created with the first such body, its time 0 at that spawn.
         self._ocean_bodies: BodySystem | None = None
         self._body_surface: dict[int, tuple[str, int]] = {}   # world id -> (surface, id in that surface's system)
         self._next_body_id = 1
