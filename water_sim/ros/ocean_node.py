@@ -140,7 +140,8 @@ class OceanNode(Node):
         return {"model": cfg.model, "spectrum": cfg.sea_state.spectrum, "grid_size": str(cfg.grid_size),
                 "patch_size_m": f"{cfg.patch_size:g}",
                 "hs_spectrum_m": f"{_significant_wave_height(cfg.sea_state):.3f}",
-                "paused": str(self._world.paused).lower(), "sim_time_s": f"{t:.6f}"}
+                "paused": str(self._world.paused).lower(), "sim_time_s": f"{t:.6f}",
+                "surfaces": ",".join(self._world.surfaces), "bodies": str(len(self._world.bodies()))}
 
     # --- services -------------------------------------------------------------------------------------
 
