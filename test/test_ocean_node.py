@@ -385,3 +385,40 @@ def test_pool_file_loads_with_params_file(launch):
     wait_for(client, node, infos)
     assert (infos.last.width, infos.last.height) == (200, 120)
     assert (infos.last.origin.position.x, infos.last.origin.position.y) == (150.0, -3.0)
+
+
+def test_sph_particles_topic_stamps_disturb_and_reset(launch):
+    node, client = launch(domain(0), "-p", "ocean.grid_size:=32", "-p", "ocean.patch_size:=64.0",
+                          "-p", "sph.enabled:=true", "-p", "sph.scene:=dam_break", "-p", "sph.solver:=wcsph",
+                          "-p", "sph.particle_spacing:=0.025", "-p", "sph.origin_x:=5.0", "-p", "publish_rate:=20.0")
+    clouds, stats = Latest(), Latest()
+    client.node.create_subscription(PointCloud2, "sph/particles", clouds, 10)
+    client.node.create_subscription(DiagnosticArray, "stats", stats, 10)
+    wait_for(client, node, clouds, 3)
+    wait_for(client, node, stats)
+    cloud = clouds.last
+    assert [f.name for f in cloud.fields] == ["x", "y", "z", "vx", "vy", "vz", "density", "pressure"]
+    assert all(f.datatype == PointField.FLOAT32 for f in cloud.fields) and cloud.height == 1
+    keys = {kv.key: kv.value for kv in stats.last.status[0].values}
+    assert int(keys["sph_particles"]) == cloud.width and "sph_behind_s" in keys
+
+    # A (re)start: the first message shows the scene at simulated time 0 (the column of width a = 0.25 m at the
+    # tank's x = 0 wall, x = 5 m, at rest), stamped with the clock time of the restart; then it collapses.
+    reset = client.call(client.node.create_client(Trigger, "reset"), Trigger.Request())
+    assert reset.success
+    count = len(clouds.messages)
+    wait_for(client, node, clouds, count + 6, timeout=30)
+    first = messages.cloud_array(clouds.messages[count])
+    assert first["x"].min() >= 5.0 and first["x"].max() <= 5.25 + 1e-6
+    assert np.abs(first["vx"]).max() == 0.0 and np.abs(first["vz"]).max() == 0.0
+    stamps = [messages.seconds_from_stamp(m.header.stamp) for m in clouds.messages[count:]]
+    assert all(b > a for a, b in zip(stamps, stamps[1:]))
+    assert messages.cloud_array(clouds.last)["x"].max() > first["x"].max()   # the column collapses along +x
+
+    disturb = client.node.create_client(Disturb, "disturb")
+    answer = client.call(disturb, Disturb.Request(target="sph", x=5.1, y=0.0, radius=0.2, strength=0.5))
+    assert answer.accepted, answer.message
+    assert not client.call(disturb, Disturb.Request(target="sph", x=5.1, y=0.0, radius=0.2,
+                                                    strength=math.nan)).accepted
+    count = len(clouds.messages)
+    wait_for(client, node, clouds, count + 2, timeout=30)

@@ -13,6 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from water_sim.particles.fluid import ParticleFluid
+from water_sim.particles.scenes import SPHConfig
 from water_sim.surfaces.base import PatchGeometry, SurfaceGrid, SurfaceSample, validate_points, validate_time
 from water_sim.surfaces.bodies import BodySystem, RigidBody
 from water_sim.surfaces.heightfield import HeightField
@@ -22,6 +24,7 @@ from water_sim.surfaces.ripples import RippledOcean, RippleLayer, couple_bodies
 
 OCEAN = "ocean"
 POOL = "pool"
+SPH = "sph"
 POOL_BOUNDARIES = ("reflect", "absorb")
 OCEAN_BODY_STEP = 0.05
 """s: step of the bodies floating on the ocean."""
@@ -60,6 +63,20 @@ class RippleConfig:
 
 
 @dataclass(frozen=True)
+class ParticleSnapshot:
+    """The SPH fluid at one time: its scene start on the clock plus its simulated time."""
+    t: float
+    positions: np.ndarray     # (n, 3) float32
+    velocities: np.ndarray    # (n, 3) float32
+    density: np.ndarray       # (n,) kg/m^3
+    pressure: np.ndarray      # (n,) Pa
+    density_error: tuple[float, float]   # mean, max |rho/rho0 - 1|
+    behind_s: float           # how far the simulation lags the clock (it never skips or stretches time)
+    failed: str | None        # why the fluid stopped (numerical blow-up), None while it runs
+    compute_ms: float
+
+
+@dataclass(frozen=True)
 class PoolSnapshot:
     """The pool at one time (its simulated time mapped onto the clock)."""
     t: float
@@ -88,7 +105,7 @@ class World:
     """
 
     def __init__(self, ocean_config: OceanConfig | None = None, pool_config: PoolConfig | None = None,
-                 ripple_config: RippleConfig | None = None):
+                 ripple_config: RippleConfig | None = None, sph_config: SPHConfig | None = None):
         self._ocean_config = OceanConfig() if ocean_config is None else ocean_config
         self._ocean: ProceduralSurface = build_ocean(self._ocean_config)
         self._query_ocean: ProceduralSurface = build_ocean(self._ocean_config)
@@ -110,6 +127,11 @@ class World:
         self._next_body_id = 1
         self._ripple_config = ripple_config
         self._ripples = None if ripple_config is None else ripple_config.build(self._ocean.geometry)
+        # The particle fluid: its scene starts at the clock time of its first step (and again after a reset).
+        self._sph_lock = threading.Lock()
+        self._sph_config = sph_config
+        self._sph = None if sph_config is None else ParticleFluid(sph_config)
+        self._sph_start: float | None = None
 
     # --- configuration --------------------------------------------------------------------------------
 
@@ -147,6 +169,34 @@ class World:
             if self._ocean_bodies is not None:
                 self._ocean_bodies.surface = self._ocean_surface_for_bodies()
 
+    def configure_sph(self, config: SPHConfig | None) -> None:
+        """Replace (or remove) the particle fluid; the new scene starts at the next step. Built first."""
+        if config == self._sph_config:
+            return
+        fluid = None if config is None else ParticleFluid(config)
+        with self._sph_lock:
+            self._sph, self._sph_config, self._sph_start = fluid, config, None
+
+    def step_sph(self, now: float, max_wall_s: float | None = None) -> ParticleSnapshot | None:
+        """Advance the particle fluid towards clock time ``now``, spending at most ``max_wall_s`` of wall time
+        (it then lags, and says so in ``behind_s``); the first step after a (re)start shows simulated time 0."""
+        now = validate_time(now)
+        with self._sph_lock:
+            fluid = self._sph
+            if fluid is None:
+                return None
+            start = time.perf_counter()
+            if self._sph_start is None:
+                self._sph_start = now
+            elif self._paused_at is None and now - self._sph_start > fluid.t:
+                fluid.advance_to(now - self._sph_start, max_wall_s=max_wall_s)
+            return ParticleSnapshot(
+                t=self._sph_start + fluid.t, positions=fluid.positions.astype(np.float32),
+                velocities=fluid.velocities.astype(np.float32), density=fluid.density.astype(np.float32),
+                pressure=fluid.pressure.astype(np.float32), density_error=fluid.density_error(),
+                behind_s=float(fluid.behind_s), failed=fluid.failed,
+                compute_ms=1e3 * (time.perf_counter() - start))
+
     def _ocean_surface_for_bodies(self):
         """(step lock held) What bodies on the ocean float on: the ocean, with its ripples when there are any."""
         return self._ocean if self._ripples is None else RippledOcean(self._ocean, self._ripples)
@@ -168,6 +218,11 @@ class World:
     def surfaces(self) -> tuple[str, ...]:
         return (OCEAN, POOL) if self._pool is not None else (OCEAN,)
 
+    @property
+    def targets(self) -> tuple[str, ...]:
+        """What ``disturb`` can act on."""
+        return self.surfaces + ((SPH,) if self._sph is not None else ())
+
     # --- time -----------------------------------------------------------------------------------------
 
     @property
@@ -183,6 +238,9 @@ class World:
             with self._pool_lock:   # the pool's simulated time continues where it stopped
                 if self._pool_start is not None:
                     self._pool_start += max(0.0, now - self._paused_at)
+            with self._sph_lock:    # and the particles' too
+                if self._sph_start is not None:
+                    self._sph_start += max(0.0, now - self._paused_at)
             self._paused_at = None
 
     def reset(self) -> str:
@@ -191,6 +249,10 @@ class World:
             self._latest = None
         with self._step_lock:
             self._ocean_bodies = None
+        with self._sph_lock:
+            if self._sph is not None:
+                self._sph.reset()
+                self._sph_start = None
         with self._pool_lock:
             self._body_surface.clear()
             if self._pool_config is not None:
@@ -334,5 +396,9 @@ class World:
             with self._pool_lock:
                 self._pool.disturb(x, y, radius, strength)
             return f"pool disturbed at ({x:g}, {y:g}), radius {radius:g} m, strength {strength:g} m"
-        raise ValueError(f"unknown target {target!r}; known targets: {', '.join(self.surfaces)}")
+        if target == SPH and self._sph is not None:
+            with self._sph_lock:
+                count = self._sph.disturb(x, y, radius, strength)
+            return f"{count} particles pushed radially at {strength:g} m/s around ({x:g}, {y:g})"
+        raise ValueError(f"unknown target {target!r}; known targets: {', '.join(self.targets)}")
 

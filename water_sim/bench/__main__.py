@@ -2,9 +2,9 @@
 import argparse
 import sys
 
-from water_sim.bench import node, ocean, pool
+from water_sim.bench import node, ocean, pool, sph
 
-BENCHES = {"ocean": ocean.run, "node": node.run, "pool": pool.run}
+BENCHES = {"ocean": ocean.run, "node": node.run, "pool": pool.run, "sph": sph.run}
 
 
 def main(argv=None) -> int:

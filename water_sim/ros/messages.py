@@ -97,3 +97,22 @@ def body_poses(positions, hdr: Header) -> PoseArray:
         pose.orientation.w = 1.0
         poses.append(pose)
     return PoseArray(header=hdr, poses=poses)
+
+
+PARTICLE_FIELDS = ("x", "y", "z", "vx", "vy", "vz", "density", "pressure")
+
+
+def particle_cloud(positions: np.ndarray, velocities: np.ndarray, density: np.ndarray, pressure: np.ndarray,
+                   hdr: Header) -> PointCloud2:
+    """Unorganised PointCloud2 (height 1) with PARTICLE_FIELDS as float32 (m, m/s, kg/m^3, Pa)."""
+    n = positions.shape[0]
+    points = np.empty((n, len(PARTICLE_FIELDS)), dtype="<f4")
+    points[:, 0:3] = positions
+    points[:, 3:6] = velocities
+    points[:, 6] = density
+    points[:, 7] = pressure
+    fields = [PointField(name=name, offset=4 * k, datatype=PointField.FLOAT32, count=1)
+              for k, name in enumerate(PARTICLE_FIELDS)]
+    step = 4 * len(PARTICLE_FIELDS)
+    return PointCloud2(header=hdr, height=1, width=n, fields=fields, is_bigendian=False, point_step=step,
+                       row_step=step * n, data=points.tobytes(), is_dense=True)

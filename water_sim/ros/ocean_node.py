@@ -28,7 +28,8 @@ from std_srvs.srv import SetBool, Trigger
 from water_sim_interfaces.srv import Disturb, RemoveBody, SampleSurface, SpawnBody
 
 from water_sim.ros import messages
-from water_sim.ros.parameters import SPECS, ocean_config_from, pool_config_from, ripple_config_from
+from water_sim.ros.parameters import (SPECS, ocean_config_from, pool_config_from, ripple_config_from,
+                                      sph_config_from)
 from water_sim.world import OceanSnapshot, World
 
 MAX_SERVICE_POINTS = 1_000_000
@@ -50,7 +51,7 @@ class OceanNode(Node):
             self.declare_parameter(spec.name, spec.default, spec.descriptor())
         self._values = {spec.name: self.get_parameter(spec.name).value for spec in SPECS}
         self._world = World(ocean_config_from(self._values), pool_config_from(self._values),
-                            ripple_config_from(self._values))
+                            ripple_config_from(self._values), sph_config_from(self._values))
         # Queries run in their own callback group (a second executor thread, the world's query model), so they do
         # not wait for the frame being made; everything else is mutually exclusive in the default group.
         queries = MutuallyExclusiveCallbackGroup()
@@ -68,6 +69,8 @@ class OceanNode(Node):
         self.create_service(SpawnBody, "spawn_body", self._on_spawn_body)
         self.create_service(RemoveBody, "remove_body", self._on_remove_body)
         self._bodies_pub = self.create_publisher(PoseArray, "bodies", 10)
+        self._particles_pub = self.create_publisher(PointCloud2, "sph/particles", SURFACE_QOS)
+        self._particles_state = None
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self._stats = _Stats()
         self._ahead = None
@@ -103,6 +106,7 @@ class OceanNode(Node):
             self._pool_surface_pub.publish(frame.pool_surface)
         self._bodies_pub.publish(messages.body_poses(
             [body.position for _, _, body in self._world.bodies()], frame.height.header))
+        self._publish_particles(now, period)
         publish_ms = frame.convert_ms + 1e3 * (time.perf_counter() - start)
         # The next state is one period after this tick (or after this state, if it is later). Keeping a fixed
         # cadence instead (state time + period) was tried: when frames take nearly a period, the lag then grows to
@@ -127,6 +131,16 @@ class OceanNode(Node):
             pool_surface = messages.surface_cloud(pool.grid, pool_hdr)
         return _Frame(snapshot, height, surface, pool_height, pool_surface, 1e3 * (time.perf_counter() - start))
 
+    def _publish_particles(self, now: float, period: float) -> None:
+        """The particle fluid, stepped towards the clock with at most half a period of wall time per tick: when it
+        cannot keep up its stamps lag the clock and ``stats`` says by how much (sph_behind_s)."""
+        state = self._world.step_sph(now, max_wall_s=0.5 * period)
+        self._particles_state = state
+        if state is not None:
+            self._particles_pub.publish(messages.particle_cloud(
+                state.positions, state.velocities, state.density, state.pressure,
+                messages.header(state.t, self._values["frame_id"])))
+
     def _sim_time(self) -> bool:
         return bool(self.get_parameter("use_sim_time").value)
 
@@ -141,7 +155,17 @@ class OceanNode(Node):
                 "patch_size_m": f"{cfg.patch_size:g}",
                 "hs_spectrum_m": f"{_significant_wave_height(cfg.sea_state):.3f}",
                 "paused": str(self._world.paused).lower(), "sim_time_s": f"{t:.6f}",
-                "surfaces": ",".join(self._world.surfaces), "bodies": str(len(self._world.bodies()))}
+                "surfaces": ",".join(self._world.surfaces), "bodies": str(len(self._world.bodies())),
+                **self._particle_status()}
+
+    def _particle_status(self) -> dict[str, str]:
+        state = self._particles_state
+        if state is None:
+            return {}
+        mean_error, max_error = state.density_error
+        return {"sph_particles": str(state.positions.shape[0]), "sph_time_s": f"{state.t:.4f}",
+                "sph_behind_s": f"{state.behind_s:.4f}", "sph_density_error_mean": f"{mean_error:.5f}",
+                "sph_density_error_max": f"{max_error:.5f}", "sph_failed": state.failed or ""}
 
     # --- services -------------------------------------------------------------------------------------
 
@@ -235,6 +259,7 @@ class OceanNode(Node):
                 raise ValueError(f"publish_rate must be > 0 Hz, got {rate}")
             ocean, pool = ocean_config_from(candidate), pool_config_from(candidate)
             ripples = ripple_config_from(candidate)
+            sph = sph_config_from(candidate)
             if pool is not None:
                 pool.build()   # validate everything before anything changes
             if ripples is not None:
@@ -242,6 +267,7 @@ class OceanNode(Node):
             self._world.configure_ocean(ocean)
             self._world.configure_ripples(ripples)
             self._world.configure_pool(pool)
+            self._world.configure_sph(sph)
         except ValueError as error:
             self.get_logger().warning(f"parameter change refused: {error}")
             return SetParametersResult(successful=False, reason=str(error))

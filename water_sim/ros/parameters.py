@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
 
+from water_sim.particles.scenes import SCENES, SOLVERS, SPHConfig
 from water_sim.surfaces.ocean import OCEAN_MODELS, OceanConfig
 from water_sim.surfaces.sea_state import SPECTRUM_NAMES, SeaState
 from water_sim.surfaces.spreading import SPREADING_NAMES
@@ -46,6 +47,7 @@ _SEA = SeaState()
 _OCEAN = OceanConfig()
 _POOL = PoolConfig()
 _RIPPLES = RippleConfig()
+_SPH = SPHConfig()
 
 SPECS = (
     Spec("ocean.model", _OCEAN.model, "Ocean surface model", choices=OCEAN_MODELS),
@@ -82,6 +84,19 @@ SPECS = (
          choices=POOL_BOUNDARIES),
     Spec("pool.origin_x", _POOL.origin[0], "x of the pool's minimum corner in frame_id (m)", -1e6, 1e6),
     Spec("pool.origin_y", _POOL.origin[1], "y of the pool's minimum corner in frame_id (m)", -1e6, 1e6),
+    Spec("sph.enabled", False, "Simulate the SPH particle fluid (topic sph/particles)"),
+    Spec("sph.scene", _SPH.scene, "Particle scene", choices=SCENES),
+    Spec("sph.solver", _SPH.solver, "Particle solver", choices=SOLVERS),
+    Spec("sph.dimensions", _SPH.dimensions, "2 (x-z plane) or 3", 2, 3, step=1),
+    Spec("sph.particle_spacing", _SPH.particle_spacing, "Initial particle spacing (m)", 0.001, 1.0),
+    Spec("sph.column_width", _SPH.column_width, "Dam-break column width a / drop diameter (m)", 0.001, 100.0),
+    Spec("sph.column_height", _SPH.column_height, "Dam-break column height / tank water depth (m)", 0.001, 100.0),
+    Spec("sph.tank_length", _SPH.tank_length, "Tank length along x (m)", 0.01, 1000.0),
+    Spec("sph.tank_height", _SPH.tank_height, "Tank height along z (m)", 0.01, 1000.0),
+    Spec("sph.tank_width", _SPH.tank_width, "Tank width along y (m, 3D)", 0.01, 1000.0),
+    Spec("sph.origin_x", float(_SPH.origin[0]), "x of the tank's minimum corner (m)", -1e6, 1e6),
+    Spec("sph.origin_y", float(_SPH.origin[1]), "y of the tank's minimum corner (m)", -1e6, 1e6),
+    Spec("sph.origin_z", float(_SPH.origin[2]), "z of the tank's minimum corner (m)", -1e6, 1e6),
     Spec("publish_rate", 30.0, "Publish rate of the surface topics (Hz, in the node's clock)", 0.1, 240.0),
     Spec("frame_id", "world", "frame_id of every published header"),
 )
@@ -121,3 +136,16 @@ def ripple_config_from(values: dict) -> RippleConfig | None:
     if not values["ocean.ripples.enabled"]:
         return None
     return RippleConfig(extent=float(values["ocean.ripples.extent"]), depth=float(values["ocean.ripples.depth"]))
+
+
+def sph_config_from(values: dict) -> SPHConfig | None:
+    """SPHConfig from parameter values (None when the particle fluid is disabled)."""
+    if not values["sph.enabled"]:
+        return None
+    return SPHConfig(scene=values["sph.scene"], solver=values["sph.solver"], dimensions=int(values["sph.dimensions"]),
+                     particle_spacing=float(values["sph.particle_spacing"]),
+                     column_width=float(values["sph.column_width"]), column_height=float(values["sph.column_height"]),
+                     tank_length=float(values["sph.tank_length"]), tank_height=float(values["sph.tank_height"]),
+                     tank_width=float(values["sph.tank_width"]),
+                     origin=(float(values["sph.origin_x"]), float(values["sph.origin_y"]),
+                             float(values["sph.origin_z"])))

@@ -1,0 +1,77 @@
+"""SPH benchmarks (2D, float32): one WCSPH step and one PBF substep per particle count on a Martin & Moyce dam
+break (column a x 2a, a = spacing sqrt(n / 2), spacing 5 mm, tank 4a long), in particle-steps per second with the
+split neighbour search / density / forces / integration (PBF: density = the constraint passes' density+lambda,
+forces = their position corrections, integration = velocity update + XSPH); then the real-time factor (simulated
+seconds per wall second) of a 20k-particle PBF dam break at its default settings (1/60 s frames, 8 substeps,
+3 iterations) and at a cheaper 3-substep setting, with the density error each reaches (mean / max compression).
+No reference implementation: reference_median_ms is null."""
+from __future__ import annotations
+
+import math
+import time
+
+from water_sim.bench import BenchResult, median_ms
+from water_sim.particles import ParticleFluid, SPHConfig
+
+SPH_SIZES = (5_000, 20_000, 50_000, 100_000)
+SPACING = 0.005
+REALTIME_N = 20_000
+REALTIME_SIM_S = 1.0
+
+
+def _dam_break(n: int, solver: str, **extra) -> ParticleFluid:
+    a = SPACING * math.sqrt(n / 2.0)
+    cfg = SPHConfig(scene="dam_break", solver=solver, dimensions=2, particle_spacing=SPACING, column_width=a,
+                    column_height=2 * a, tank_length=4 * a, tank_height=2.4 * a, max_particles=max(n + 10, 1000),
+                    **extra)
+    return ParticleFluid(cfg)
+
+
+def _split(solver, steps: int) -> str:
+    t = solver.timings
+    return ", ".join(f"{k[:5]} {1e3 * v / steps:.2f}" for k, v in t.items()) + " ms"
+
+
+def _step_rows(solver_name: str, sizes, repeats):
+    for n in sizes:
+        fluid = _dam_break(n, solver_name)
+        s = fluid.solver
+        fluid.advance_to(0.02)                     # compile + leave the initial lattice
+        for k in s.timings:
+            s.timings[k] = 0.0
+        reps = repeats or (30 if n <= 20_000 else 10)
+        before = s.steps
+        ms = median_ms(lambda i: s.step(), reps)
+        steps = s.steps - before
+        rate = s.n / (ms * 1e-3)
+        extra = f", {s.iterations} iterations" if solver_name == "pbf" else ""
+        yield BenchResult(f"sph_{solver_name}_step", s.n, ms, None, reps,
+                          f"[{rate / 1e6:.2f} M particle-steps/s; {_split(s, steps)}{extra}; 2D]")
+
+
+def _realtime_row(substeps: int, repeats):
+    fluid = _dam_break(REALTIME_N, "pbf", pbf_substeps=substeps)
+    fluid.advance_to(1.0 / 60.0)
+    sim = REALTIME_SIM_S if not repeats else max(1, repeats) / 60.0
+    start = time.perf_counter()
+    worst_mean, worst_max = 0.0, 0.0
+    frames = int(round(sim * 60))
+    for k in range(frames):
+        fluid.advance_to((k + 2) / 60.0)
+        mean, mx = fluid.density_error()
+        worst_mean, worst_max = max(worst_mean, mean), max(worst_max, mx)
+    wall = time.perf_counter() - start
+    factor = frames / 60.0 / wall
+    return BenchResult(f"sph_pbf_realtime_s{substeps}", fluid.n_particles, 1e3 * wall / frames, None, frames,
+                       f"[real-time factor {factor:.2f}x (ms per 1/60 s frame), density error mean/max over "
+                       f"frames {100 * worst_mean:.2f}% / {100 * worst_max:.1f}%, final mean "
+                       f"{100 * fluid.density_error()[0]:.2f}%; {substeps} substeps x "
+                       f"{fluid.config.pbf_iterations} iterations; 2D dam break]")
+
+
+def run(repeats: int | None = None, sizes=None):
+    sizes = SPH_SIZES if not sizes else tuple(sizes)
+    yield from _step_rows("wcsph", sizes, repeats)
+    yield from _step_rows("pbf", sizes, repeats)
+    yield _realtime_row(8, repeats)
+    yield _realtime_row(3, repeats)

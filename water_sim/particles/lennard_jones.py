@@ -1,0 +1,124 @@
+"""The thesis baseline: pairwise Lennard-Jones-like particle water with exponents 4 and 2, on the same grid.
+
+Force per unit mass on particle i from each neighbour j closer than the cutoff h = 2 r0 (the grid cell size):
+    a_ij = k ((r0 / r)^4 - (r0 / r)^2) r_hat / r,   r_hat = (x_i - x_j) / r,
+i.e. exactly the form of the thesis brief, F = k((r0/r)^4 - (r0/r)^2) r_hat / r: repulsive below the equilibrium
+distance r0 (R0_FACTOR x particle spacing), attractive from r0 to the cutoff (cut there without shifting, as
+in the baseline). Boundary particles (the same wall particles as SPH) apply only the repulsive part (r < r0), so
+the water does not stick to the walls. k = K_FACTOR g depth (m^2/s^2): one vertical chain `depth` deep would
+compress its bottom pair by ~g depth / (2 k) = 2.5 % of r0. Measured (2D, 1200 particles): the start lattice
+repacks and the tank settles at ~1.23 x the SPH rest density (the many attracting neighbours within the cutoff),
+and a dam-break column barely spreads (cohesion), which is why the SPH solvers replace it.
+A pairwise dashpot -zeta ((v_i - v_j).r_hat) r_hat with zeta = DAMPING sqrt(2 k) / r0 (a fraction of the
+pair's natural frequency) lets it settle; both pair terms are
+antisymmetric, so momentum is conserved. Symplectic Euler with the fixed step dt = 0.1 r0 / sqrt(k) (the stiffest
+mode, ~4 sqrt(k) / r0 with ~8 neighbours, times dt stays ~0.4 < 2). Density/pressure arrays are the SPH poly6
+density (for density_error) and 0.
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import numba as nb
+import numpy as np
+
+from water_sim.constants import GRAVITY, WATER_DENSITY
+from water_sim.particles.kernels import JIT, pick
+from water_sim.particles.neighbours import cell_coord
+from water_sim.particles.wcsph import ParticleSolver, _density_pressure, _integrate
+
+K_FACTOR = 20.0
+R0_FACTOR = math.sqrt(1.2)
+"""r0 / spacing. With r0 = spacing the 2D square start lattice is far from equilibrium: its 4 diagonal neighbours
+at sqrt(2) r0 all attract and the tank collapsed to 1.47 x rest density (measured). r0^2 = 1.2 spacing^2 zeroes the
+virial sum_j r f(r) = k sum_j ((r0/r)^4 - (r0/r)^2) over the 4 axis + 4 diagonal neighbours
+(4 (u^2 - u) + 4 (u^2/4 - u/2) = 0, u = r0^2 / spacing^2), so the start lattice is (nearly) force-free."""
+DAMPING = 0.1
+
+
+@nb.njit(parallel=True, **JIT)
+def _lj_forces(x, v, starts, bx, bstarts, lo, inv_h, nx, ny, nz, h, r0, k, zeta, gx, gy, gz, a):
+    h2 = h * h
+    r02 = r0 * r0
+    for i in nb.prange(x.shape[1]):
+        xi = x[0, i]
+        yi = x[1, i]
+        zi = x[2, i]
+        cx = cell_coord(xi, lo[0], inv_h, nx)
+        cy = cell_coord(yi, lo[1], inv_h, ny)
+        cz = cell_coord(zi, lo[2], inv_h, nz)
+        ax = np.float32(0.0)
+        ay = np.float32(0.0)
+        az = np.float32(0.0)
+        for z in range(max(cz - 1, 0), min(cz + 2, nz)):
+            for y in range(max(cy - 1, 0), min(cy + 2, ny)):
+                row = (z * ny + y) * nx
+                c0 = row + max(cx - 1, 0)
+                c1 = row + min(cx + 2, nx)
+                for j in range(np.uint64(starts[c0]), np.uint64(starts[c1])):
+                    dx = xi - x[0, j]
+                    dy = yi - x[1, j]
+                    dz = zi - x[2, j]
+                    r2 = dx * dx + dy * dy + dz * dz
+                    if r2 < h2 and r2 > 0.0:
+                        q = r02 / r2                      # (r0/r)^2
+                        vr = (v[0, i] - v[0, j]) * dx + (v[1, i] - v[1, j]) * dy + (v[2, i] - v[2, j]) * dz
+                        f = (k * (q * q - q) - zeta * vr) / r2   # k(..) r_hat / r -> k(..) x_ij / r^2
+                        ax += f * dx
+                        ay += f * dy
+                        az += f * dz
+                for j in range(np.uint64(bstarts[c0]), np.uint64(bstarts[c1])):
+                    dx = xi - bx[0, j]
+                    dy = yi - bx[1, j]
+                    dz = zi - bx[2, j]
+                    r2 = dx * dx + dy * dy + dz * dz
+                    if r2 < r02 and r2 > 0.0:
+                        q = r02 / r2
+                        vr = v[0, i] * dx + v[1, i] * dy + v[2, i] * dz
+                        f = (k * (q * q - q) - zeta * vr) / r2
+                        ax += f * dx
+                        ay += f * dy
+                        az += f * dz
+        a[0, i] = ax + gx
+        a[1, i] = ay + gy
+        a[2, i] = az + gz
+
+
+class LennardJones(ParticleSolver):
+    name = "lennard_jones"
+
+    def __init__(self, fluid_points, boundary_points, dim, spacing, domain_hi, depth: float, alpha: float = 0.08,
+                 rho0: float = WATER_DENSITY, gravity: float = GRAVITY):
+        super().__init__(fluid_points, boundary_points, dim, spacing, domain_hi, rho0, gravity)
+        self.r0 = R0_FACTOR * self.spacing
+        self.k = K_FACTOR * max(gravity, 1.0) * float(depth)
+        self.zeta = DAMPING * math.sqrt(2.0 * self.k) / self.r0
+        self.dt = 0.1 * self.r0 / math.sqrt(self.k)
+        self.a = np.zeros((3, self.n), np.float32)
+        self.pr = np.zeros(self.n, np.float32)
+
+    def step(self, dt_limit: float = math.inf) -> float:
+        dt = min(self.dt, dt_limit)
+        f32 = np.float32
+        b = self.boundary
+        lo, inv_h, nx, ny, nz = self._g()
+        t0 = time.perf_counter()
+        starts = self._sort()
+        t1 = time.perf_counter()
+        pick(_density_pressure, self.n)(self.x, starts, b.pos, b.starts, b.psi, lo, inv_h, nx, ny, nz, f32(self.h ** 2),
+                          f32(self.kernel.poly6), f32(self.mass), f32(self.rho0), f32(0.0), self.rho, self.p, self.pr)
+        t2 = time.perf_counter()
+        pick(_lj_forces, self.n)(self.x, self.v, starts, b.pos, b.starts, lo, inv_h, nx, ny, nz, f32(self.h),
+                                 f32(self.r0),
+                   f32(self.k), f32(self.zeta), self.g[0], self.g[1], self.g[2], self.a)
+        t3 = time.perf_counter()
+        pick(_integrate, self.n)(self.x, self.v, self.a, f32(dt))
+        t4 = time.perf_counter()
+        tm = self.timings
+        tm["neighbours"] += t1 - t0
+        tm["density"] += t2 - t1
+        tm["forces"] += t3 - t2
+        tm["integration"] += t4 - t3
+        self.steps += 1
+        return dt
