@@ -21,6 +21,16 @@ def _depth_factor(k, depth):
     return np.tanh(np.minimum(np.asarray(k, dtype=float) * depth, _DEEP_KH))
 
 
+def orbit_ratio(k, depth: float):
+    """coth(k h): horizontal over vertical semi-axis of a linear wave's surface particle orbit (1 in deep water;
+    Dean & Dalrymple, Water Wave Mechanics, ch. 4). 0 at k = 0, which carries no wave."""
+    k = np.abs(np.asarray(k, dtype=float))
+    if math.isinf(depth):
+        return np.where(k > 0.0, 1.0, 0.0)
+    kh = np.minimum(k * depth, _DEEP_KH)
+    return np.where(kh > 0.0, 1.0 / np.tanh(np.where(kh > 0.0, kh, 1.0)), 0.0)
+
+
 def check_depth(depth: float) -> float:
     depth = float(depth)
     if not (depth > 0.0):  # also rejects NaN

@@ -25,7 +25,7 @@ import numpy as np
 
 from water_sim.surfaces._fastmath import sincos
 from water_sim.surfaces.base import PatchGeometry, SurfaceGrid, validate_time
-from water_sim.surfaces.dispersion import angular_frequency, check_depth
+from water_sim.surfaces.dispersion import angular_frequency, check_depth, orbit_ratio
 from water_sim.surfaces.interpolation import bspline_transfer, interpolate_bspline, invert_spline_sheet
 from water_sim.surfaces.lattice import (check_patch, lattice_gaussian_pairs, lattice_indices,
                                         lattice_variances)
@@ -181,12 +181,7 @@ class SpectralGrid:
         self.m = np.ascontiguousarray((a - b).astype(np.complex64)).view(np.float32)
         k = np.hypot(kx, ky)
         self.omega = angular_frequency(k, depth, surface_tension)
-        if math.isinf(depth):
-            coth = np.ones_like(k)
-        else:
-            kh = np.minimum(k * depth, 20.0)
-            coth = np.where(kh > 0.0, 1.0 / np.tanh(np.where(kh > 0.0, kh, 1.0)), 0.0)
-        self.coth_kh = coth.astype(np.float32)
+        self.coth_kh = orbit_ratio(k, depth).astype(np.float32)
         self.kx = (idx * dk).astype(np.float32)
         self.ky = (idx * dk).astype(np.float32)
         self.size = m

@@ -15,7 +15,7 @@ import numpy as np
 
 from water_sim.surfaces._fastmath import sincos
 from water_sim.surfaces.base import PatchGeometry, SurfaceGrid, validate_time
-from water_sim.surfaces.dispersion import check_depth
+from water_sim.surfaces.dispersion import check_depth, orbit_ratio
 from water_sim.surfaces.lattice import WaveComponents
 from water_sim.surfaces.procedural import (FIELD_NAMES, PACKED_PLANES, LagrangianState, ProceduralSurface,
                                            compile_serial_and_parallel)
@@ -128,7 +128,7 @@ def airy_velocity_coefficients(waves: WaveComponents, depth: float) -> np.ndarra
     """(3, W): linear (Airy) orbital velocity of the surface particle of a wave A cos(theta):
     u_h = A w coth(kh) k^ cos(theta), u_z = A w sin(theta) (Dean & Dalrymple, Water Wave Mechanics, ch. 4)."""
     k = waves.k
-    coth = np.ones_like(k) if math.isinf(depth) else 1.0 / np.tanh(np.minimum(k * depth, 20.0))
+    coth = orbit_ratio(k, depth)
     speed = waves.amplitude * waves.omega
     return np.stack([speed * coth * waves.kx / k, speed * coth * waves.ky / k, speed])
 
@@ -191,7 +191,7 @@ def gerstner_steepness(waves: WaveComponents, choppiness: float, depth: float, m
     if not (0.0 < max_total < 1.0):
         raise ValueError(f"max_total steepness must be in (0, 1), got {max_total}")
     k = waves.k
-    orbit = np.ones_like(k) if math.isinf(depth) else 1.0 / np.tanh(np.minimum(k * depth, 20.0))
+    orbit = orbit_ratio(k, depth)
     total = choppiness * float(np.sum(k * waves.amplitude * orbit))
     scale = min(1.0, max_total / total) if total > 0.0 else 1.0
     return np.full(k.shape, choppiness * scale)
@@ -211,7 +211,7 @@ class GerstnerWaves(WaveSumSurface):
         depth = check_depth(depth)
         self.steepness = gerstner_steepness(waves, choppiness, depth, max_total_steepness)
         k = waves.k
-        orbit = np.ones_like(k) if math.isinf(depth) else 1.0 / np.tanh(np.minimum(k * depth, 20.0))
+        orbit = orbit_ratio(k, depth)
         qa = self.steepness * waves.amplitude * orbit
         ux, uy = waves.kx / k, waves.ky / k
         coef = np.zeros((len(FIELD_NAMES), len(waves)))
