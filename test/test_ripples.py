@@ -101,3 +101,17 @@ def test_body_coupling_moves_ripple_water_without_creating_any():
         assert ripples.field.total_volume() == pytest.approx(before, abs=1e-5)
         ripples.field.step(5)
     assert np.abs(ripples.field.height).max() > 1e-3
+
+
+def test_pause_freezes_the_ripples_and_reset_calms_them():
+    world = disturbed_world()
+    world.step(11.0)
+    world.set_paused(True, 11.0)
+    frozen = world._ripples.field.t
+    world.step(20.0)
+    world.set_paused(False, 20.0)
+    world.step(20.5)
+    # 9 s of pause are not simulated: the ripples go on from their own 1 s (fixed steps: within one step).
+    assert world._ripples.field.t == pytest.approx(frozen + 0.5, abs=world._ripples.field.time_step)
+    world.reset()
+    assert np.abs(world.step(21.0).height_map - build_ocean(OCEAN).height_map(21.0)).max() == 0.0

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from water_sim.particles.fluid import ParticleFluid
+from water_sim.scene_clock import SceneClock
 from water_sim.particles.scenes import SPHConfig
 from water_sim.surfaces.base import PatchGeometry, SurfaceGrid, SurfaceSample, validate_points, validate_time
 from water_sim.surfaces.bodies import BodySystem, RigidBody
@@ -114,12 +115,12 @@ class World:
         self._paused_at: float | None = None
         self._latest: OceanSnapshot | None = None
         # The pool is simulated (stateful): one instance, one lock for stepping, queries and disturbances. Its
-        # simulated time 0 is the clock time of its first step (``_pool_start``), shifted by pauses.
+        # simulated time 0 is the clock time of its first step, pauses not counted (``_pool_clock``).
         self._pool_lock = threading.Lock()
         self._pool_config = pool_config
         self._pool = None if pool_config is None else pool_config.build()
         self._pool_bodies = None if self._pool is None else BodySystem(self._pool)
-        self._pool_start: float | None = None
+        self._pool_clock = SceneClock()
         # Bodies on the ocean float on the stepping ocean model and its ripples (they push the ripples; the
         # procedural ocean itself never changes); created with the first such body, its time 0 at that spawn.
         self._ocean_bodies: BodySystem | None = None
@@ -131,7 +132,7 @@ class World:
         self._sph_lock = threading.Lock()
         self._sph_config = sph_config
         self._sph = None if sph_config is None else ParticleFluid(sph_config)
-        self._sph_start: float | None = None
+        self._sph_clock = SceneClock()
 
     # --- configuration --------------------------------------------------------------------------------
 
@@ -175,7 +176,8 @@ class World:
             return
         fluid = None if config is None else ParticleFluid(config)
         with self._sph_lock:
-            self._sph, self._sph_config, self._sph_start = fluid, config, None
+            self._sph, self._sph_config = fluid, config
+            self._sph_clock.restart()
 
     def step_sph(self, now: float, max_wall_s: float | None = None) -> ParticleSnapshot | None:
         """Advance the particle fluid towards clock time ``now``, spending at most ``max_wall_s`` of wall time
@@ -186,12 +188,11 @@ class World:
             if fluid is None:
                 return None
             start = time.perf_counter()
-            if self._sph_start is None:
-                self._sph_start = now
-            elif self._paused_at is None and now - self._sph_start > fluid.t:
-                fluid.advance_to(now - self._sph_start, max_wall_s=max_wall_s)
+            target = self._sph_clock.target(now)
+            if self._paused_at is None and target > fluid.t:
+                fluid.advance_to(target, max_wall_s=max_wall_s)
             return ParticleSnapshot(
-                t=self._sph_start + fluid.t, positions=fluid.positions.astype(np.float32),
+                t=self._sph_clock.clock_time(fluid.t), positions=fluid.positions.astype(np.float32),
                 velocities=fluid.velocities.astype(np.float32), density=fluid.density.astype(np.float32),
                 pressure=fluid.pressure.astype(np.float32), density_error=fluid.density_error(),
                 behind_s=float(fluid.behind_s), failed=fluid.failed,
@@ -235,34 +236,38 @@ class World:
         if paused and self._paused_at is None:
             self._paused_at = now
         elif not paused and self._paused_at is not None:
-            with self._pool_lock:   # the pool's simulated time continues where it stopped
-                if self._pool_start is not None:
-                    self._pool_start += max(0.0, now - self._paused_at)
-            with self._sph_lock:    # and the particles' too
-                if self._sph_start is not None:
-                    self._sph_start += max(0.0, now - self._paused_at)
+            # The simulated bodies go on where they stopped.
+            with self._pool_lock:
+                self._pool_clock.resume(now - self._paused_at)
+            with self._sph_lock:
+                self._sph_clock.resume(now - self._paused_at)
+            with self._step_lock:
+                if self._ripples is not None:
+                    self._ripples.clock.resume(now - self._paused_at)
             self._paused_at = None
 
     def reset(self) -> str:
         """Back to the initial state. The procedural ocean has no state besides its parameters."""
-        with self._step_lock:
+        with self._step_lock, self._query_lock:
             self._latest = None
-        with self._step_lock:
             self._ocean_bodies = None
+            if self._ripple_config is not None:
+                self._ripples = self._ripple_config.build(self._ocean.geometry)
         with self._sph_lock:
             if self._sph is not None:
                 self._sph.reset()
-                self._sph_start = None
+                self._sph_clock.restart()
         with self._pool_lock:
             self._body_surface.clear()
             if self._pool_config is not None:
                 self._set_pool(self._pool_config.build(), self._pool_config)
-                return "pool back at rest, bodies removed; the ocean is a closed-form function of time"
-        return "bodies removed; the ocean is a closed-form function of time"
+                return "pool and ripples back at rest, bodies removed; the ocean is a closed-form function of time"
+        return "ripples back at rest, bodies removed; the ocean is a closed-form function of time"
 
     def _set_pool(self, pool: HeightField | None, config: PoolConfig | None) -> None:
         """(pool lock held) A new pool at rest; the bodies on the old one are gone."""
-        self._pool, self._pool_config, self._pool_start = pool, config, None
+        self._pool, self._pool_config = pool, config
+        self._pool_clock.restart()
         self._pool_bodies = None if pool is None else BodySystem(pool)
         for body_id in [i for i, (surface, _) in self._body_surface.items() if surface == POOL]:
             del self._body_surface[body_id]
@@ -297,12 +302,11 @@ class World:
             if self._pool is None:
                 return None
             start = time.perf_counter()
-            if self._pool_start is None:
-                self._pool_start = now
-            if self._paused_at is None and now - self._pool_start > self._pool.t:
-                self._pool_bodies.advance_to(now - self._pool_start)   # water and bodies together
+            target = self._pool_clock.target(now)
+            if self._paused_at is None and target > self._pool.t:
+                self._pool_bodies.advance_to(target)   # water and bodies together
             grid = self._pool.grid(self._pool.t)
-            return PoolSnapshot(t=self._pool_start + self._pool.t, grid=grid, height_map=grid.z,
+            return PoolSnapshot(t=self._pool_clock.clock_time(self._pool.t), grid=grid, height_map=grid.z,
                                 compute_ms=1e3 * (time.perf_counter() - start))
 
     # --- floating bodies ------------------------------------------------------------------------------
@@ -372,7 +376,7 @@ class World:
             return sample
         if surface == POOL and self._pool is not None:
             with self._pool_lock:
-                state_t = (self._pool_start or 0.0) + self._pool.t
+                state_t = self._pool_clock.clock_time(self._pool.t)
                 if abs(t - state_t) > POOL_SAMPLE_WINDOW:
                     raise ValueError(f"the pool is simulated: only its current state (t = {state_t:.3f} s) can be "
                                      f"sampled, not t = {t:.3f} s (use a zero stamp for now)")

@@ -13,6 +13,7 @@ import threading
 
 import numpy as np
 
+from water_sim.scene_clock import SceneClock
 from water_sim.surfaces.base import PatchGeometry, SurfaceGrid, SurfaceSample, WaterSurface, validate_points
 from water_sim.surfaces.heightfield import HeightField
 
@@ -35,7 +36,7 @@ class RippleLayer:
         origin = (ocean.origin[0] + self.offset[1] * res, ocean.origin[1] + self.offset[0] * res)
         self.field = HeightField(n * res, n * res, res, depth, origin=origin, damping=damping, boundary="absorb")
         self.lock = threading.Lock()
-        self._start: float | None = None
+        self.clock = SceneClock()
         self.displaced: dict[int, tuple[int, int, np.ndarray]] = {}   # body id -> coupling state (couple_bodies)
 
     @property
@@ -43,17 +44,16 @@ class RippleLayer:
         return self.field.geometry
 
     def state_time(self) -> float | None:
-        return None if self._start is None else self._start + self.field.t
+        """Clock time of the ripples' current state (None before their first step)."""
+        return None if self.clock.start is None else self.clock.clock_time(self.field.t)
 
     def advance(self, now: float, running: bool) -> None:
-        """Step the ripples to clock time ``now`` (their time 0 is the first call); paused: no time passes."""
+        """Step the ripples to clock time ``now`` (their time 0 is the first call); not while paused (the caller
+        resumes ``clock`` after a pause)."""
         with self.lock:
-            if self._start is None:
-                self._start = now
-            if not running:
-                self._start = now - self.field.t   # the clock moves on, the ripples do not
-            elif now - self._start > self.field.t:
-                self.field.advance_to(now - self._start)
+            target = self.clock.target(now)
+            if running and target > self.field.t:
+                self.field.advance_to(target)
 
     def disturb(self, x: float, y: float, radius: float, strength: float) -> None:
         with self.lock:
