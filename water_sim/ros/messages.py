@@ -59,6 +59,17 @@ def grid_info(geometry: PatchGeometry, load_time: float) -> MapMetaData:
                        width=cols, height=rows, origin=origin)
 
 
+def float32_cloud(points: np.ndarray, names, hdr: Header) -> PointCloud2:
+    """PointCloud2 of ``points`` (height, width, len(names)) little-endian float32: one field per name."""
+    rows, cols, count = points.shape
+    fields = [PointField(name=name, offset=4 * k, datatype=PointField.FLOAT32, count=1)
+              for k, name in enumerate(names)]
+    step = 4 * count
+    return PointCloud2(header=hdr, height=rows, width=cols, fields=fields, is_bigendian=False, point_step=step,
+                       row_step=step * cols, data=np.ascontiguousarray(points, dtype="<f4").tobytes(),
+                       is_dense=True)
+
+
 def surface_cloud(grid: SurfaceGrid, hdr: Header) -> PointCloud2:
     """Organised PointCloud2 (height = rows, width = cols) with SURFACE_FIELDS as float32."""
     rows, cols = grid.shape
@@ -66,11 +77,7 @@ def surface_cloud(grid: SurfaceGrid, hdr: Header) -> PointCloud2:
     for k, plane in enumerate((grid.x, grid.y, grid.z, grid.normal_x, grid.normal_y, grid.normal_z,
                                grid.jacobian)):
         points[:, :, k] = plane
-    fields = [PointField(name=name, offset=4 * k, datatype=PointField.FLOAT32, count=1)
-              for k, name in enumerate(SURFACE_FIELDS)]
-    step = 4 * len(SURFACE_FIELDS)
-    return PointCloud2(header=hdr, height=rows, width=cols, fields=fields, is_bigendian=False, point_step=step,
-                       row_step=step * cols, data=points.tobytes(), is_dense=True)
+    return float32_cloud(points, SURFACE_FIELDS, hdr)
 
 
 def cloud_array(msg: PointCloud2) -> np.ndarray:
@@ -111,8 +118,4 @@ def particle_cloud(positions: np.ndarray, velocities: np.ndarray, density: np.nd
     points[:, 3:6] = velocities
     points[:, 6] = density
     points[:, 7] = pressure
-    fields = [PointField(name=name, offset=4 * k, datatype=PointField.FLOAT32, count=1)
-              for k, name in enumerate(PARTICLE_FIELDS)]
-    step = 4 * len(PARTICLE_FIELDS)
-    return PointCloud2(header=hdr, height=1, width=n, fields=fields, is_bigendian=False, point_step=step,
-                       row_step=step * n, data=points.tobytes(), is_dense=True)
+    return float32_cloud(points[None], PARTICLE_FIELDS, hdr)
