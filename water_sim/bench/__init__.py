@@ -7,7 +7,7 @@ implementation measured in the same run; with ``--json`` one JSON object per lin
 import json
 import statistics
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Callable
 
 
@@ -19,12 +19,14 @@ class BenchResult:
     reference_median_ms: float | None
     repeats: int
     note: str = ""
+    extra: dict = field(default_factory=dict)
+    """More measured values of the row (e.g. rates), added to its JSON object."""
 
     def as_json(self) -> str:
         return json.dumps({"bench": self.bench, "n": self.n, "median_ms": round(self.median_ms, 4),
                            "reference_median_ms": (None if self.reference_median_ms is None
                                                    else round(self.reference_median_ms, 4)),
-                           "repeats": self.repeats})
+                           "repeats": self.repeats, **self.extra})
 
     def as_text(self) -> str:
         if self.reference_median_ms is None:

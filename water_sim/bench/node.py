@@ -7,7 +7,6 @@ published, p95_ms), node_sample_surface (n = points; median_ms = round trip).
 """
 from __future__ import annotations
 
-import json
 import os
 import signal
 import statistics
@@ -26,19 +25,8 @@ DOMAIN_ID = 93
 SAMPLE_POINTS = 10_000
 
 
-class NodeBenchResult(BenchResult):
-    extra: dict
-
-    def as_json(self) -> str:
-        row = json.loads(super().as_json())
-        row.update(self.extra)
-        return json.dumps(row)
-
-
-def _result(bench, n, median, repeats, note="", **extra) -> NodeBenchResult:
-    r = NodeBenchResult(bench, n, median, None, repeats, note)
-    object.__setattr__(r, "extra", extra)
-    return r
+def _result(bench, n, median, repeats, note="", **extra) -> BenchResult:
+    return BenchResult(bench, n, median, None, repeats, note, extra)
 
 
 def run(repeats: int | None = None, sizes=None):
