@@ -24,6 +24,7 @@ setup(
     entry_points={
         'console_scripts': [
             'ocean_node = water_sim.ros.ocean_node:main',
+            'test_scene = water_sim.scene.__main__:main',
         ],
     },
 )

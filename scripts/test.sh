@@ -4,6 +4,7 @@
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 bash scripts/setup_env.sh
+bash scripts/setup_viewer.sh   # software Vulkan for the headless render test
 # ROS traffic of the tests stays on this machine (each ROS test also picks its own ROS_DOMAIN_ID).
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 export AMENT_PREFIX_PATH="$PWD/.venv${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"

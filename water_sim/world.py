@@ -179,6 +179,10 @@ class World:
             self._sph, self._sph_config = fluid, config
             self._sph_clock.restart()
 
+    @property
+    def sph_config(self) -> SPHConfig | None:
+        return self._sph_config
+
     def step_sph(self, now: float, max_wall_s: float | None = None) -> ParticleSnapshot | None:
         """Advance the particle fluid towards clock time ``now``, spending at most ``max_wall_s`` of wall time
         (it then lags, and says so in ``behind_s``); the first step after a (re)start shows simulated time 0."""

@@ -2,9 +2,10 @@
 import argparse
 import sys
 
-from water_sim.bench import node, ocean, pool, sph
+from water_sim.bench import node, ocean, optics, pool, scene, sph
 
-BENCHES = {"ocean": ocean.run, "node": node.run, "pool": pool.run, "sph": sph.run}
+BENCHES = {"ocean": ocean.run, "node": node.run, "pool": pool.run, "sph": sph.run, "optics": optics.run,
+           "scene": scene.run}
 
 
 def main(argv=None) -> int:

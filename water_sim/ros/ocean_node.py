@@ -28,9 +28,10 @@ from std_srvs.srv import SetBool, Trigger
 from water_sim_interfaces.srv import Disturb, RemoveBody, SampleSurface, SpawnBody
 
 from water_sim.ros import messages
-from water_sim.ros.parameters import (SPECS, ocean_config_from, pool_config_from, ripple_config_from,
-                                      sph_config_from)
-from water_sim.world import OceanSnapshot, World
+from water_sim.ros.parameters import (SPECS, START_ONLY, ocean_config_from, pool_config_from, ripple_config_from,
+                                      scene_config_from, sph_config_from)
+from water_sim.scene import SceneScript, default_script, scene_frame
+from water_sim.world import OceanSnapshot, PoolSnapshot, World
 
 MAX_SERVICE_POINTS = 1_000_000
 """sample_surface refuses larger requests (16 MB in, 56 MB out): a guard against absurd sizes."""
@@ -75,6 +76,11 @@ class OceanNode(Node):
         self._stats = _Stats()
         self._ahead = None
         self._world.step(self._now())   # first frame outside the timer: loads the numba kernels, plans FFTs
+        self._scene_config = scene_config_from(self._values)
+        self._script = SceneScript(default_script(self._world)) if self._values["scene.script"] else None
+        self._script_start = None
+        self._rerun = self._open_rerun()
+        self._next_log = -math.inf
         self._publish_grid_info()
         self._timer = self.create_timer(1.0 / self._values["publish_rate"], self._on_timer)
         cfg = self._world.ocean_config
@@ -84,6 +90,26 @@ class OceanNode(Node):
 
     def _now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
+
+    def _open_rerun(self):
+        """The Rerun logger of rerun.mode (None when off); every sink it uses is bounded."""
+        mode = self._values["rerun.mode"]
+        if mode == "off":
+            return None
+        from water_sim.viz.rerun_scene import RerunScene   # rerun is imported only when used
+        logger, url = RerunScene.open(save=self._values["rerun.path"] if mode == "save" else None,
+                                      serve=mode == "serve", memory_limit=self._values["rerun.memory_limit"],
+                                      connect=self._values["rerun.url"] if mode == "connect" else None,
+                                      time_origin=self._now())
+        where = self._values["rerun.path"] if mode == "save" else url
+        self.get_logger().info(f"logging the scene to Rerun ({mode}): {where}")
+        return logger
+
+    def destroy_node(self):
+        if getattr(self, "_rerun", None) is not None:
+            self._rerun.close()
+            self._rerun = None
+        return super().destroy_node()
 
     # --- publishing -----------------------------------------------------------------------------------
 
@@ -108,6 +134,8 @@ class OceanNode(Node):
             [body.position for _, _, body in self._world.bodies()], frame.height.header))
         self._publish_particles(now, period)
         publish_ms = frame.convert_ms + 1e3 * (time.perf_counter() - start)
+        self._run_script(now)
+        self._log_rerun(frame, now)
         # The next state is one period after this tick (or after this state, if it is later). Keeping a fixed
         # cadence instead (state time + period) was tried: when frames take nearly a period, the lag then grows to
         # a period (p50 latency 2 -> 6-11 ms) and fewer frames went out (57 -> 52 Hz at 256^2 / 60 Hz).
@@ -116,6 +144,31 @@ class OceanNode(Node):
         if self._stats.due():
             self._stats_pub.publish(self._stats.message(self._status_values(frame.snapshot.t),
                                                         frame.height.header))
+
+    def _run_script(self, now: float) -> None:
+        """The test scene's scripted actions, at their times after the node's first tick (or the last reset)."""
+        if self._script is None:
+            return
+        if self._script_start is None:
+            self._script_start = now
+        for event in self._script.due(now - self._script_start):
+            try:
+                self.get_logger().info(f"scene script: {SceneScript.apply(self._world, event, now)}")
+            except ValueError as error:
+                self.get_logger().warning(f"scene script: {event.kind} at t = {event.t} s refused: {error}")
+            self._ahead = None
+
+    def _log_rerun(self, frame: "_Frame", now: float) -> None:
+        """Log the published state to Rerun at rerun.rate (the same snapshots the topics carry)."""
+        if self._rerun is None or now < self._next_log:
+            return
+        self._next_log = max(self._next_log + 1.0 / self._values["rerun.rate"], now)
+        try:
+            view = scene_frame(self._world, self._scene_config, frame.snapshot, frame.pool, self._particles_state,
+                               {"ocean_step": frame.snapshot.compute_ms})
+            self._rerun.log_frame(view)
+        except ValueError as error:   # e.g. a caustics receiver the surface cannot light: log it, keep publishing
+            self.get_logger().warning(f"rerun logging skipped a frame: {error}", throttle_duration_sec=5.0)
 
     def _frame(self, t: float) -> "_Frame":
         snapshot = self._world.step(t)
@@ -129,7 +182,8 @@ class OceanNode(Node):
             pool_hdr = messages.header(pool.t, self._values["frame_id"])
             pool_height = messages.height_image(pool.height_map, pool_hdr)
             pool_surface = messages.surface_cloud(pool.grid, pool_hdr)
-        return _Frame(snapshot, height, surface, pool_height, pool_surface, 1e3 * (time.perf_counter() - start))
+        return _Frame(snapshot, height, surface, pool, pool_height, pool_surface,
+                      1e3 * (time.perf_counter() - start))
 
     def _publish_particles(self, now: float, period: float) -> None:
         """The particle fluid, stepped towards the clock with at most half a period of wall time per tick: when it
@@ -228,6 +282,9 @@ class OceanNode(Node):
         response.message = self._world.reset()
         response.success = True
         self._ahead = None
+        if self._script is not None:   # the scripted scene starts again
+            self._script.restart()
+            self._script_start = None
         return response
 
     def _on_pause(self, request, response):
@@ -253,6 +310,11 @@ class OceanNode(Node):
                 candidate[p.name] = p.value
         if candidate == self._values:
             return SetParametersResult(successful=True)
+        fixed = sorted(k for k in candidate if k.startswith(START_ONLY) and candidate[k] != self._values[k])
+        if fixed:
+            reason = f"{', '.join(fixed)}: read at start only (restart the node to change)"
+            self.get_logger().warning(f"parameter change refused: {reason}")
+            return SetParametersResult(successful=False, reason=reason)
         try:
             rate = float(candidate["publish_rate"])
             if not (math.isfinite(rate) and rate > 0.0):
@@ -294,6 +356,7 @@ class _Frame:
     snapshot: OceanSnapshot
     height: Image
     surface: PointCloud2
+    pool: PoolSnapshot | None
     pool_height: Image | None
     pool_surface: PointCloud2 | None
     convert_ms: float

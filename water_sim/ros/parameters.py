@@ -1,14 +1,19 @@
 """ROS parameters of ocean_node: declarations (descriptors with ranges and descriptions) and their translation to
 the core's config objects. Validation beyond ranges happens in the core (OceanConfig / SeaState raise ValueError
-with the reason), so a parameter set that the model cannot take is rejected as a whole."""
+with the reason), so a parameter set that the model cannot take is rejected as a whole.
+
+The specs and translations need no ROS (rcl_interfaces is imported only to make descriptors): the test scene
+(``python -m water_sim.scene``) reads the same parameter YAML files with ``load_parameter_file``."""
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
+import yaml
 
 from water_sim.particles.scenes import SCENES, SOLVERS, SPHConfig
+from water_sim.scene import SceneConfig
 from water_sim.surfaces.ocean import OCEAN_MODELS, OceanConfig
 from water_sim.surfaces.sea_state import SPECTRUM_NAMES, SeaState
 from water_sim.surfaces.spreading import SPREADING_NAMES
@@ -25,7 +30,22 @@ class Spec:
     choices: tuple[str, ...] = ()
     step: int = 0
 
-    def descriptor(self) -> ParameterDescriptor:
+    def check(self, value):
+        """The value if it has this parameter's type and lies in its range (as ROS would check it), else
+        ValueError."""
+        kind = type(self.default)
+        if kind is float and isinstance(value, int) and not isinstance(value, bool):
+            value = float(value)   # YAML 30 for a double: ROS refuses it, a file reader need not
+        if type(value) is not kind:
+            raise ValueError(f"{self.name} must be a {kind.__name__}, got {value!r}")
+        if self.choices and value not in self.choices:
+            raise ValueError(f"{self.name} must be one of {', '.join(self.choices)}, got {value!r}")
+        if self.low is not None and not (self.low <= value <= self.high):
+            raise ValueError(f"{self.name} must be in [{self.low}, {self.high}], got {value!r}")
+        return value
+
+    def descriptor(self):
+        from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
         d = ParameterDescriptor(name=self.name, description=self.description)
         if isinstance(self.default, bool):
             d.type = ParameterType.PARAMETER_BOOL
@@ -48,6 +68,10 @@ _OCEAN = OceanConfig()
 _POOL = PoolConfig()
 _RIPPLES = RippleConfig()
 _SPH = SPHConfig()
+_SCENE = SceneConfig()
+RERUN_MODES = ("off", "save", "serve", "connect")
+START_ONLY = ("rerun.", "scene.")
+"""Parameters read once at start (changing them at runtime is refused with this reason)."""
 
 SPECS = (
     Spec("ocean.model", _OCEAN.model, "Ocean surface model", choices=OCEAN_MODELS),
@@ -97,6 +121,22 @@ SPECS = (
     Spec("sph.origin_x", float(_SPH.origin[0]), "x of the tank's minimum corner (m)", -1e6, 1e6),
     Spec("sph.origin_y", float(_SPH.origin[1]), "y of the tank's minimum corner (m)", -1e6, 1e6),
     Spec("sph.origin_z", float(_SPH.origin[2]), "z of the tank's minimum corner (m)", -1e6, 1e6),
+    Spec("sph.obstacle_x", 0.0, "Box obstacle on the tank floor: x of its near face from the tank's x = 0 wall (m)",
+         0.0, 1000.0),
+    Spec("sph.obstacle_width", 0.0, "Box obstacle width along x (m); 0 = no obstacle", 0.0, 1000.0),
+    Spec("sph.obstacle_height", 0.0, "Box obstacle height (m)", 0.0, 1000.0),
+    Spec("rerun.mode", "off", "Log the scene to Rerun: off, save (to rerun.path), serve (gRPC, bounded by "
+         "rerun.memory_limit) or connect (to a viewer at rerun.url)", choices=RERUN_MODES),
+    Spec("rerun.path", "water_sim_scene.rrd", "Recording file of rerun.mode save"),
+    Spec("rerun.memory_limit", "512MiB", "Memory bound of rerun.mode serve (oldest data dropped)"),
+    Spec("rerun.url", "rerun+http://127.0.0.1:9876/proxy", "Viewer address of rerun.mode connect"),
+    Spec("rerun.rate", 10.0, "Frames per second logged to Rerun (node clock)", 0.1, 60.0),
+    Spec("scene.script", False, "Run the test scene's scripted bodies and disturbances"),
+    Spec("scene.sun_elevation", _SCENE.sun_elevation_deg, "Sun elevation above the horizon (deg)", 5.0, 90.0),
+    Spec("scene.sun_azimuth", _SCENE.sun_azimuth_deg, "Direction the sunlight comes from (deg from +x)",
+         -360.0, 360.0),
+    Spec("scene.ocean_floor_depth", _SCENE.ocean_floor_depth, "Depth of the caustics-lit ocean floor (m)",
+         0.5, 1000.0),
     Spec("publish_rate", 30.0, "Publish rate of the surface topics (Hz, in the node's clock)", 0.1, 240.0),
     Spec("frame_id", "world", "frame_id of every published header"),
 )
@@ -148,4 +188,54 @@ def sph_config_from(values: dict) -> SPHConfig | None:
                      tank_length=float(values["sph.tank_length"]), tank_height=float(values["sph.tank_height"]),
                      tank_width=float(values["sph.tank_width"]),
                      origin=(float(values["sph.origin_x"]), float(values["sph.origin_y"]),
-                             float(values["sph.origin_z"])))
+                             float(values["sph.origin_z"])),
+                     obstacles=_sph_obstacles(values))
+
+
+def _sph_obstacles(values: dict) -> tuple:
+    """The optional box on the tank floor, in world coordinates (full tank width in 3D)."""
+    width, height = float(values["sph.obstacle_width"]), float(values["sph.obstacle_height"])
+    if width <= 0.0 or height <= 0.0:
+        return ()
+    ox, oy, oz = (float(values[f"sph.origin_{k}"]) for k in "xyz")
+    x0 = ox + float(values["sph.obstacle_x"])
+    return (((x0, oy, oz), (x0 + width, oy + float(values["sph.tank_width"]), oz + height)),)
+
+
+def scene_config_from(values: dict) -> SceneConfig:
+    return SceneConfig(sun_elevation_deg=float(values["scene.sun_elevation"]),
+                       sun_azimuth_deg=float(values["scene.sun_azimuth"]),
+                       ocean_floor_depth=float(values["scene.ocean_floor_depth"]),
+                       script=bool(values["scene.script"]))
+
+
+def defaults() -> dict:
+    return {spec.name: spec.default for spec in SPECS}
+
+
+def load_parameter_file(path, node_name: str = "ocean_node") -> dict:
+    """Parameter values by name from a ROS 2 parameter YAML file (``/**:`` or ``<node_name>:`` sections, then
+    ``ros__parameters``), over the defaults; unknown names, wrong types and out-of-range values raise
+    ValueError."""
+    data = yaml.safe_load(Path(path).read_text()) or {}
+    values = defaults()
+    specs = {spec.name: spec for spec in SPECS}
+    for section in ("/**", node_name, "/" + node_name):
+        params = (data.get(section) or {}).get("ros__parameters") or {}
+        for name, value in _flatten(params).items():
+            if name == "use_sim_time":
+                continue
+            if name not in specs:
+                raise ValueError(f"{path}: unknown parameter {name!r}")
+            values[name] = specs[name].check(value)
+    return values
+
+
+def _flatten(params: dict, prefix: str = "") -> dict:
+    out = {}
+    for key, value in params.items():
+        if isinstance(value, dict):
+            out.update(_flatten(value, f"{prefix}{key}."))
+        else:
+            out[prefix + key] = value
+    return out

@@ -1,0 +1,239 @@
+"""The Rerun test scene: the CLI contract, the recording read back, the node's rerun.mode, and a headless render.
+
+The recording is read with rerun's own reader (RrdReader), as a user's tool would. Entities, shapes and frame
+counts are checked against the scene's configuration (config/test_scene.yaml), and the logged surfaces against
+the library evaluated in this process (the viewer must show the same water as the topics)."""
+import io
+import os
+import signal
+import subprocess
+import sys
+import time
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rerun.chunk import RrdReader
+
+from water_sim.ros.parameters import load_parameter_file
+from water_sim.scene import SceneScript, ScriptEvent, TestScene
+from water_sim.scene.__main__ import build_scene, default_config
+
+REPO = Path(__file__).resolve().parents[1]
+CONFIG = REPO / "config" / "test_scene.yaml"
+DURATION = 2.0
+FPS = 10.0
+FRAMES = int(DURATION * FPS) + 1   # t = 0, 0.1, ..., 2.0
+
+
+def read_recording(path):
+    """entity path -> {"static": {column: first value}, "times": sorted sim_time seconds, "last": {column: value
+    at the latest sim_time}}."""
+    out = defaultdict(lambda: {"static": {}, "times": [], "last": {}, "last_t": -1.0})
+    for chunk in RrdReader(str(path)).stream():
+        batch = chunk.to_record_batch()
+        entry = out[chunk.entity_path]
+        timelines = set(chunk.timeline_names) - {"sim_time"}
+        names = [n for n in batch.schema.names if not n.startswith("rerun.controls") and n not in timelines]
+        if chunk.is_static:
+            for n in names:
+                entry["static"][n] = batch.column(n)[0].as_py()
+            continue
+        if "sim_time" not in names:
+            continue
+        times = [None if t is None else 1e-9 * t for t in batch.column("sim_time").cast("int64").to_pylist()]
+        for row, t in enumerate(times):
+            if t is None:
+                continue
+            entry["times"].append(t)
+            if t >= entry["last_t"]:
+                entry["last_t"] = t
+                for n in names:
+                    if n != "sim_time":
+                        value = batch.column(n)[row].as_py()
+                        if value is not None:
+                            entry["last"][n] = value
+    for entry in out.values():
+        entry["times"].sort()
+    return out
+
+
+@pytest.fixture(scope="module")
+def recording(tmp_path_factory):
+    path = tmp_path_factory.mktemp("scene") / "scene.rrd"
+    run = subprocess.run([sys.executable, "-m", "water_sim.scene", "--duration", str(DURATION), "--fps", str(FPS),
+                          "--save", str(path)], capture_output=True, text=True, timeout=600, cwd=REPO)
+    assert run.returncode == 0, run.stdout + run.stderr
+    return path, read_recording(path), run.stderr
+
+
+def test_cli_writes_every_entity_with_its_shape_and_frame_count(recording):
+    path, rec, log = recording
+    values = load_parameter_file(CONFIG)
+    n_ocean = values["ocean.grid_size"] ** 2
+    res = values["pool.resolution"]
+    n_pool = round(values["pool.size_x"] / res) * round(values["pool.size_y"] / res)
+    per_frame = {   # entity -> (component, expected length per frame)
+        "/world/ocean/surface": ("Mesh3D:vertex_positions", n_ocean),
+        "/world/pool/surface": ("Mesh3D:vertex_positions", n_pool),
+        "/world/floor/ocean": ("Mesh3D:vertex_colors", n_ocean),
+        "/world/floor/pool": ("Mesh3D:vertex_colors", n_pool),
+        "/world/sph/particles": ("Points3D:positions", None),
+        "/images/ocean/height": ("Image:buffer", n_ocean * 4),
+        "/images/pool/height": ("Image:buffer", n_pool * 4),
+        "/images/ocean/caustics": ("Image:buffer", n_ocean),
+        "/images/pool/caustics": ("Image:buffer", n_pool),
+        "/plots/probes/ocean_centre_height_m": ("Scalars:scalars", 1),
+        "/plots/probes/pool_centre_height_m": ("Scalars:scalars", 1),
+        "/plots/sph/sph_density_error_mean_pct": ("Scalars:scalars", 1),
+        "/plots/timing/ocean": ("Scalars:scalars", 1),
+        "/plots/timing/optics": ("Scalars:scalars", 1),
+    }
+    for entity, (component, length) in per_frame.items():
+        assert entity in rec, f"{entity} missing; have {sorted(rec)}"
+        entry = rec[entity]
+        assert len(entry["times"]) == FRAMES, (entity, len(entry["times"]))
+        assert entry["times"][0] == 0.0 and abs(entry["times"][-1] - DURATION) < 1e-9
+        if length is not None:
+            value = entry["last"][component]
+            if component == "Image:buffer":   # one blob per row
+                value = value[0]
+            assert len(value) == length, (entity, component)
+    # The topology is static, logged once, and matches the per-frame vertices.
+    for entity, n in (("/world/ocean/surface", n_ocean), ("/world/pool/surface", n_pool)):
+        tri = np.asarray(rec[entity]["static"]["Mesh3D:triangle_indices"])
+        assert tri.max() == n - 1 and tri.shape[1] == 3
+    assert len(rec["/world/floor/pool"]["static"]["Mesh3D:vertex_positions"]) == n_pool
+    # Bodies the script spawned within the first 2 s; each moves by per-frame transforms.
+    for name in ("barge", "buoy", "sunken_block", "crate"):
+        entry = rec[f"/world/bodies/{name}"]
+        assert entry["times"], name
+        assert "Transform3D:translation" in entry["last"]
+    assert "/world/bodies/sunken_block/caustics" in rec   # the submerged block's lit top
+    assert "sim_time" in log and "frames/s" in log   # progress is reported while it runs
+
+
+def test_recorded_surfaces_are_the_library_models(recording):
+    """The last logged pool and ocean vertices equal the same scene stepped in this process. Tolerance 1e-5 m:
+    FFTW picks its plans by measurement in each process, so the ocean differs by float32 round-off (5e-7 m seen);
+    a logging mix-up (wrong frame, wrong order of vertices) differs by the wave heights (0.1-1 m)."""
+    _, rec, _ = recording
+    scene = build_scene(default_config())
+    frame = None
+    for k in range(FRAMES):
+        frame = scene.frame(k / FPS)
+    for entity, grid in (("/world/ocean/surface", frame.ocean.grid), ("/world/pool/surface", frame.pool.grid)):
+        logged = np.asarray(rec[entity]["last"]["Mesh3D:vertex_positions"], np.float32)
+        np.testing.assert_allclose(logged[:, 2], grid.z.ravel(), rtol=0, atol=1e-5)
+        np.testing.assert_allclose(logged[:, 0], grid.x.ravel(), rtol=0, atol=1e-4)   # |x| <= 160 m: 1e-7 rel
+    particles = np.asarray(rec["/world/sph/particles"]["last"]["Points3D:positions"], np.float32)
+    np.testing.assert_allclose(particles, frame.sph.positions, rtol=0, atol=1e-4)
+
+
+def test_the_scene_shows_caustics_and_dropped_bodies(recording):
+    """Physics visible in the recording: the pool floor is lit non-uniformly once the water moves (a flat pool
+    lights it uniformly; see test_optics for the irradiance itself), and the crate dropped at t = 0.5 s from
+    z = 0.8 m has fallen to the water (a density-600 box floats with its centre near the surface)."""
+    _, rec, _ = recording
+    image = np.frombuffer(bytes(rec["/images/pool/caustics"]["last"]["Image:buffer"][0]), np.uint8)
+    assert image.std() > 2.0   # a flat pool gives std 0 (uniform irradiance); the disturbed pool focuses light
+    crate_z = rec["/world/bodies/crate"]["last"]["Transform3D:translation"][0][2]
+    assert -0.3 < crate_z < 0.3
+
+
+def test_script_applies_each_event_once_at_its_time_and_reports_refusals():
+    scene = TestScene(build_scene(default_config()).world)
+    scene.script = SceneScript((ScriptEvent(0.2, "disturb", dict(target="pool", x=155.0, y=0.0, radius=0.3,
+                                                                   strength=0.05)),
+                                ScriptEvent(0.3, "disturb", dict(target="pool", x=-500.0, y=0.0, radius=0.3,
+                                                                   strength=0.05))))
+    scene.frame(0.1)
+    assert scene.log == []
+    scene.frame(0.25)
+    assert len(scene.log) == 1 and "pool disturbed" in scene.log[0]
+    scene.frame(0.5)
+    assert len(scene.log) == 2 and "refused" in scene.log[1] and "outside" in scene.log[1]
+    scene.frame(0.6)
+    assert len(scene.log) == 2
+
+
+def test_parameter_files_are_checked_like_ros_parameters(tmp_path):
+    good = load_parameter_file(CONFIG)
+    assert good["scene.script"] is True and good["sph.obstacle_width"] == 0.05
+    for body, reason in (("pool.depth: -1.0", "pool.depth"), ("no.such: 1", "unknown"),
+                         ("rerun.mode: upload", "rerun.mode"), ("ocean.grid_size: 64.5", "ocean.grid_size")):
+        bad = tmp_path / "bad.yaml"
+        bad.write_text("/**:\n  ros__parameters:\n    " + body + "\n")
+        with pytest.raises(ValueError, match=reason):
+            load_parameter_file(bad)
+
+
+def test_cli_refuses_to_run_without_a_sink():
+    run = subprocess.run([sys.executable, "-m", "water_sim.scene", "--duration", "1"], capture_output=True,
+                         text=True, timeout=120, cwd=REPO)
+    assert run.returncode != 0 and "--save" in run.stderr
+
+
+WATER_VIEWS = ("Ocean", "Pool")
+
+
+def _water_fraction(png: bytes) -> float:
+    """Share of pixels in the water's colours (deep blue-green, Fresnel-mixed towards the sky): blue over red by
+    25+, dark to mid brightness. The views' sky background (150, 190, 225) and the grey floor grid fail it."""
+    from PIL import Image
+    rgb = np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), np.int32)
+    r, g, b = rgb[..., 0], rgb[..., 1], rgb[..., 2]
+    water = (b - r > 25) & (r < 110) & (b < 200)
+    return float(water.mean())
+
+
+@pytest.mark.parametrize("view", WATER_VIEWS)
+def test_headless_render_shows_water(recording, view):
+    """The native viewer (software Vulkan, mesa-vulkan-drivers, installed by scripts/test.sh) renders the saved
+    recording, and water covers a good part of each 3D water view. Measured at t = 2 s: 37% of the Ocean view, 20%
+    of the Pool view; the SPH tank view, which has no water surface (only its blue particles), gives 4.5%, and the
+    views' sky background alone 0%: the 12% bound separates a rendered surface from a missing one."""
+    from water_sim.viz.screenshot import screenshot
+    path, _, _ = recording
+    png = screenshot(path, sim_time=DURATION, view=view)
+    assert _water_fraction(png) > 0.12, view
+
+
+def test_node_logs_the_scene_and_refuses_runtime_rerun_changes(tmp_path):
+    """ocean_node with config/test_scene.yaml and rerun.mode save: the file holds the node's scene, including
+    a disturbance and a body a user sends over ROS; rerun.mode cannot change at runtime."""
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+    from water_sim_interfaces.srv import Disturb, SpawnBody
+
+    from ros_harness import Client, NodeProcess, START_TIMEOUT
+    path = tmp_path / "node.rrd"
+    node = NodeProcess(94, "--params-file", str(CONFIG), "-p", "rerun.mode:=save", "-p", f"rerun.path:={path}",
+                       "-p", "ocean.grid_size:=64", "-p", "ocean.patch_size:=128.0",
+                       log_path=tmp_path / "node.log")
+    client = Client(94)
+    try:
+        spawn = client.node.create_client(SpawnBody, "spawn_body")
+        disturb = client.node.create_client(Disturb, "disturb")
+        params = client.node.create_client(SetParameters, "ocean_node/set_parameters")
+        request = SpawnBody.Request(name="user_box", shape="box", size=[0.5, 0.5, 0.5], density=500.0,
+                                    surface="pool")
+        request.pose.position.x, request.pose.position.y, request.pose.position.z = 152.0, 1.0, 0.5
+        assert client.call(spawn, request, timeout=START_TIMEOUT).success
+        assert client.call(disturb, Disturb.Request(target="pool", x=153.0, y=0.0, radius=0.3,
+                                                    strength=0.1)).accepted
+        change = SetParameters.Request(parameters=[Parameter(name="rerun.mode", value=ParameterValue(
+            type=ParameterType.PARAMETER_STRING, string_value="off"))])
+        result = client.call(params, change).results[0]
+        assert not result.successful and "start" in result.reason
+        time.sleep(3.0)
+        assert node.alive(), node.log()
+    finally:
+        client.close()
+        node.stop()
+    rec = read_recording(path)
+    assert len(rec["/world/ocean/surface"]["times"]) >= 10, node.log()   # 10 Hz for >= 3 s
+    assert len(rec["/world/ocean/surface"]["last"]["Mesh3D:vertex_positions"]) == 64 * 64
+    assert "/world/bodies/user_box" in rec and "/world/bodies/crate" in rec
+    assert "/world/sph/particles" in rec and "/world/floor/pool" in rec
