@@ -237,3 +237,43 @@ def test_node_logs_the_scene_and_refuses_runtime_rerun_changes(tmp_path):
     assert len(rec["/world/ocean/surface"]["last"]["Mesh3D:vertex_positions"]) == 64 * 64
     assert "/world/bodies/user_box" in rec and "/world/bodies/crate" in rec
     assert "/world/sph/particles" in rec and "/world/floor/pool" in rec
+
+
+def test_cli_serve_prints_the_url_keeps_serving_and_stops_on_ctrl_c():
+    """--serve: a bounded gRPC server (memory limit) whose URL is printed; it serves after the scene until SIGINT."""
+    import socket
+    from water_sim.viz.screenshot import free_port
+    port = free_port()
+    proc = subprocess.Popen([sys.executable, "-m", "water_sim.scene", "--duration", "0.5", "--fps", "4", "--serve",
+                             "--port", str(port), "--memory-limit", "64MiB"], cwd=REPO, stderr=subprocess.PIPE,
+                            text=True)
+    lines = []
+    try:
+        deadline = time.monotonic() + 300
+        while time.monotonic() < deadline:
+            line = proc.stderr.readline()
+            if not line:
+                break
+            lines.append(line)
+            if "still serving" in line:
+                break
+        text = "".join(lines)
+        assert f"rerun+http://127.0.0.1:{port}/proxy" in text and "still serving" in text, text
+        with socket.create_connection(("127.0.0.1", port), timeout=5):
+            pass
+        assert proc.poll() is None   # still serving
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(timeout=30) == 0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+
+
+def test_cli_connect_refuses_without_a_viewer():
+    """--connect with nothing listening would queue the whole recording in memory: refused with the reason."""
+    from water_sim.viz.screenshot import free_port
+    run = subprocess.run([sys.executable, "-m", "water_sim.scene", "--duration", "1", "--connect",
+                          f"rerun+http://127.0.0.1:{free_port()}/proxy"], capture_output=True, text=True,
+                         timeout=300, cwd=REPO)
+    assert run.returncode == 2 and "no Rerun viewer listening" in run.stderr, run.stderr

@@ -15,9 +15,10 @@ to; never ``spawn`` and never a recording without a sink.
 """
 from __future__ import annotations
 
-import math
+import socket
 import time
 from pathlib import Path
+from urllib.parse import urlparse
 
 import numba as nb
 import numpy as np
@@ -206,8 +207,9 @@ class RerunScene:
         if serve:
             server = rr.GrpcServerSink(port=grpc_port, server_memory_limit=memory_limit)
             sinks.append(server)
-            url = server.uri
+            url = server.uri.replace("://0.0.0.0:", "://127.0.0.1:")   # it binds every interface; print this host
         if connect:
+            _check_reachable(connect)
             sinks.append(rr.GrpcSink(connect))
             url = connect
         rec.set_sinks(*sinks)
@@ -345,6 +347,19 @@ class RerunScene:
             sizes = [np.asarray(b, np.float32) - np.asarray(a, np.float32) for a, b in cfg.obstacles]
             self.rec.log("world/sph/obstacles", rr.Boxes3D(mins=mins, sizes=sizes, colors=[[170, 120, 80]],
                                                            fill_mode="solid"), static=True)
+
+
+def _check_reachable(url: str, timeout_s: float = 2.0) -> None:
+    """A gRPC sink queues everything while nothing listens (rr.log blocks only at ~440 MB): refuse to start
+    without a viewer at ``url`` instead."""
+    parsed = urlparse(url)
+    if not parsed.hostname or not parsed.port:
+        raise ValueError(f"rerun URL must be like rerun+http://host:port/proxy, got {url!r}")
+    try:
+        with socket.create_connection((parsed.hostname, parsed.port), timeout=timeout_s):
+            pass
+    except OSError as error:
+        raise ValueError(f"no Rerun viewer listening at {url} ({error}); start one with `rerun` first") from None
 
 
 def _particle_spacing(frame: SceneFrame) -> float:
