@@ -415,7 +415,7 @@ def use_large_message_profile() -> None:
 def main(args=None) -> int:
     use_large_message_profile()
     rclpy.init(args=args)
-    node = None
+    node = executor = None
     try:
         node = OceanNode()
         executor = MultiThreadedExecutor(num_threads=2)
@@ -431,6 +431,8 @@ def main(args=None) -> int:
         if rclpy.ok():
             raise
     finally:
+        if executor is not None:   # let running callbacks finish before their node goes
+            executor.shutdown(timeout_sec=2.0)
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
