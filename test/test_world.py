@@ -90,3 +90,19 @@ def test_invalid_configurations_leave_the_running_world_untouched():
     with pytest.raises(ValueError):
         world.configure_ocean(OceanConfig(grid_size=33))
     assert world.ocean_config == SMALL_OCEAN
+
+
+def test_restart_sph_starts_the_particle_scene_again_from_its_initial_state():
+    from water_sim.particles.scenes import SPHConfig
+    cfg = SPHConfig(solver="pbf", particle_spacing=0.025)
+    world = World(OceanConfig(grid_size=16, patch_size=32.0), sph_config=cfg)
+    first = world.step_sph(100.0)
+    assert first.t == 100.0   # the scene starts at the clock time of its first step
+    moved = world.step_sph(100.5)
+    assert moved.t > 100.4 and not np.array_equal(moved.positions, first.positions)
+    world.restart_sph()
+    again = world.step_sph(200.0)
+    assert again.t == 200.0
+    np.testing.assert_array_equal(again.positions, first.positions)
+    with pytest.raises(ValueError, match="no particle fluid"):
+        World(OceanConfig(grid_size=16, patch_size=32.0)).restart_sph()

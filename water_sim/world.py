@@ -183,6 +183,15 @@ class World:
     def sph_config(self) -> SPHConfig | None:
         return self._sph_config
 
+    def restart_sph(self) -> str:
+        """The particle scene from its initial state again, starting at the next step."""
+        with self._sph_lock:
+            if self._sph is None:
+                raise ValueError("there is no particle fluid (sph.enabled)")
+            self._sph.reset()
+            self._sph_clock.restart()
+        return "particle scene restarted"
+
     def step_sph(self, now: float, max_wall_s: float | None = None) -> ParticleSnapshot | None:
         """Advance the particle fluid towards clock time ``now``, spending at most ``max_wall_s`` of wall time
         (it then lags, and says so in ``behind_s``); the first step after a (re)start shows simulated time 0."""

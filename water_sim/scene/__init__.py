@@ -18,6 +18,8 @@ import numpy as np
 from water_sim.optics.caustics import ReceiverGrid, caustics_from_grid
 from water_sim.world import OCEAN, POOL, SPH, OceanSnapshot, ParticleSnapshot, PoolSnapshot, World
 
+SPH_REPEAT_S = 6.0
+"""The scripted dam break is released again this often (s): the surge is the interesting part."""
 CAUSTICS_MAX_CELLS = 256
 """Caustic receivers are at most this many bins across (a finer receiver only adds splat noise)."""
 
@@ -46,8 +48,8 @@ class SceneConfig:
 
 @dataclass(frozen=True)
 class ScriptEvent:
-    """One scripted action at scene time ``t`` (s after the scene's start): ``kind`` "spawn_body" or "disturb",
-    ``args`` as World.spawn_body / World.disturb take them (positions relative to the target's origin)."""
+    """One scripted action at scene time ``t`` (s after the scene's start): ``kind`` "spawn_body" or "disturb"
+    (``args`` as World.spawn_body / World.disturb take them, world coordinates), or "restart_sph"."""
     t: float
     kind: str
     args: dict
@@ -55,7 +57,8 @@ class ScriptEvent:
 
 def default_script(world: World) -> tuple[ScriptEvent, ...]:
     """The scripted "user": bodies on the ocean and dropped into the pool, a block sunk on the pool floor (its top
-    catches caustics), pool disturbances every 1.5 s around its centre, ocean ripples, a push on the SPH tank."""
+    catches caustics), pool disturbances every 1.5 s around its centre, ocean ripples, a push on the SPH tank, and
+    the dam break released again every SPH_REPEAT_S."""
     events = [
         ScriptEvent(0.0, "spawn_body", dict(surface=OCEAN, shape="box", size=(8.0, 3.0, 1.5), density=400.0,
                                             position=(-20.0, 10.0, 1.0), name="barge")),
@@ -86,6 +89,7 @@ def default_script(world: World) -> tuple[ScriptEvent, ...]:
                 radius=0.25, strength=0.06)))
     if world.sph_config is not None:
         cfg = world.sph_config
+        events += [ScriptEvent(SPH_REPEAT_S * k, "restart_sph", {}) for k in range(1, 20)]
         events.append(ScriptEvent(4.0, "disturb", dict(
             target=SPH, x=cfg.origin[0] + 0.8 * cfg.tank_length, y=cfg.origin[1] + 0.5 * (cfg.tank_width if cfg.dimensions == 3 else 0.0),
             radius=0.1 * cfg.tank_length, strength=1.0)))
@@ -120,6 +124,8 @@ class SceneScript:
         if event.kind == "disturb":
             a = event.args
             return world.disturb(a["target"], a["x"], a["y"], a["radius"], a["strength"])
+        if event.kind == "restart_sph":
+            return world.restart_sph()
         raise ValueError(f"unknown script event kind {event.kind!r}")
 
 

@@ -33,7 +33,7 @@ APPLICATION_ID = "water_sim"
 MODES = ("save", "serve", "connect")
 TIMELINE = "sim_time"
 
-OCEAN_EYE = ((-120.0, -150.0, 70.0), (0.0, 0.0, -8.0))
+OCEAN_EYE = ((-60.0, -75.0, 32.0), (0.0, 5.0, -4.0))
 """(position, look target) of the ocean view's camera; the Fresnel shading uses the same eye."""
 FOAM_JACOBIAN = 0.3
 """The ocean is painted with foam where the Jacobian of its displacement falls below this (Tessendorf 2001:
