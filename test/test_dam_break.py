@@ -4,7 +4,9 @@ dimensionless variables Z = x_front / a and T = t sqrt(2 g / a).
 Experimental points: Martin & Moyce 1952, "Part IV. An experimental study of the collapse of liquid columns on a
 rigid horizontal plane", Phil. Trans. R. Soc. A 244, 312-324, Fig. 3, n^2 = 2, a = 2.25 in, as digitised in
 PySPH's examples/db_exp_data.py (pypr/pysph, ``mm_data_2``); the five points up to T = 3.35 are used.
-Ritter's (1892) dry-bed front x = a + 2 sqrt(g a) t is the inviscid shallow-water upper bound.
+Ritter's (1892) dry-bed front is x = a + 2 sqrt(g h0) t with the initial depth h0 = 2a, i.e. Z = 1 + 2 T; the bound
+asserted here, x = a + 2 sqrt(g a) t (Z = 1 + sqrt(2) T, h0 = a), is the slower, stricter one. DFSPH: test_dfsph.py.
+The plot of all three solvers: ``python -m water_sim.bench.dam_break_plot --out docs/dam_break_front.svg``.
 
 Measured (a = 0.25 m; front = max particle x + spacing/2; relative deviation from Martin & Moyce at the five
 points): spacing a/20: +46 %, +47 %, +29 %, +14 %, -1 %; a/40: +39 %, +39 %, +20 %, +9 %, +4 %. The early lead is
@@ -18,17 +20,8 @@ import math
 
 import numpy as np
 
+from water_sim.bench.dam_break_plot import A, G, MARTIN_MOYCE_N2_2   # T = t sqrt(2 g / a), Z = x_front / a
 from water_sim.particles import ParticleFluid, SPHConfig
-
-MARTIN_MOYCE_N2_2 = np.array([   # T = t sqrt(2 g / a), Z = x_front / a
-    [0.832, 1.217],
-    [1.219, 1.474],
-    [1.997, 2.292],
-    [2.547, 2.995],
-    [3.345, 4.134],
-])
-A = 0.25
-G = 9.81
 
 
 def front_history(solver: str, divisions: int = 20, **extra):

@@ -204,10 +204,12 @@ def test_drop_scene_runs(solver):
 def test_sph_bench_rows():
     from water_sim.bench import sph
     rows = list(sph.run(repeats=1, sizes=[2000]))
-    assert [r.bench for r in rows] == ["sph_wcsph_step", "sph_pbf_step", "sph_pbf_realtime_s8",
-                                       "sph_pbf_realtime_s3"]
-    assert all(r.median_ms > 0 and "particle-steps/s" in r.note for r in rows[:2])
-    assert "real-time factor" in rows[2].note
+    assert [r.bench for r in rows] == ["sph_wcsph_step", "sph_pbf_step", "sph_dfsph_step", "sph_pbf_realtime_s8",
+                                       "sph_pbf_realtime_s3", "sph_dfsph_realtime", "sph_dfsph_realtime_a5m"]
+    assert all(r.median_ms > 0 and "particle-steps/s" in r.note for r in rows[:3])
+    assert all("real-time factor" in r.note and r.extra["real_time_factor"] > 0 for r in rows[3:])
+    assert 0.0 <= rows[5].extra["density_error_mean"] <= rows[5].extra["density_error_max"]
+    assert all('"real_time_factor"' in r.as_json() for r in rows[3:])
 
 
 def test_pbf_never_takes_a_sliver_step():

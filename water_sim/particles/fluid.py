@@ -1,7 +1,7 @@
 """``ParticleFluid``: a particle-water body built from an ``SPHConfig`` (scenes.py) and advanced in simulated time.
 
-Time: ``advance_to(t)`` runs the solver's own steps (WCSPH: adaptive CFL step; PBF: frame_dt / substeps; LJ:
-fixed step) and shortens only the last one to land exactly on t; PBF never takes a step shorter than half its
+Time: ``advance_to(t)`` runs the solver's own steps (WCSPH, DFSPH: adaptive CFL step; PBF: frame_dt / substeps;
+LJ: fixed step) and shortens only the last one to land exactly on t; PBF never takes a step shorter than half its
 substep (v = (x* - x) / dt would turn a sliver of a step's position corrections into huge velocities), so it may
 stop up to half a substep short of t and says so in behind_s (the next call catches up). It never skips or
 stretches time: when a call
@@ -50,6 +50,11 @@ class ParticleFluid:
             from water_sim.particles.pbf import PBF
             return PBF(*args, dt=cfg.frame_dt / cfg.pbf_substeps, iterations=cfg.pbf_iterations, xsph=cfg.xsph,
                        gravity=cfg.gravity)
+        if cfg.solver == "dfsph":
+            from water_sim.particles.dfsph import DFSPH
+            return DFSPH(*args, max_error=cfg.dfsph_max_error, max_div_error=cfg.dfsph_max_div_error,
+                         max_iterations=cfg.dfsph_max_iterations, cfl=cfg.cfl, max_dt=cfg.dfsph_max_dt,
+                         viscosity=cfg.dfsph_viscosity, xsph=cfg.dfsph_xsph, gravity=cfg.gravity)
         from water_sim.particles.lennard_jones import LennardJones
         return LennardJones(*args, depth=cfg.column_height, alpha=cfg.viscosity, gravity=cfg.gravity)
 

@@ -109,6 +109,13 @@ def poly6(r2, h2, c_poly6):
 
 
 @nb.njit(inline="always", **JIT)
+def spiky(r2, h, c_spiky):
+    """W_spiky = c (h - r)^3 from the squared distance; 0 outside the support. Branch-free."""
+    q = max(h - math.sqrt(r2), r2 * 0.0)
+    return c_spiky * q * q * q
+
+
+@nb.njit(inline="always", **JIT)
 def spiky_grad_over_r(r2, h, c_grad):
     """dW_spiky/dr / r, so grad W = this * (x_i - x_j); 0 at r = 0 and outside the support. Branch-free (max and
     a select), so loops vectorise."""

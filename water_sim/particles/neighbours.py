@@ -14,7 +14,8 @@ row of 3 adjacent cells (x - 1 .. x + 1) is ONE contiguous index range
                 ...   # candidate neighbour j, test r^2 < h^2
 
 (the unsigned bounds let numba vectorise the inner loop, performance.md). ``neighbour_list`` stores the pairs
-found that way (CSR) for solvers that loop over the same neighbours many times (pbf.py).
+found that way (CSR); ``neighbour_tables`` fills fixed-capacity tables in one pass for the solvers that loop over
+the same neighbours many times (pbf.py, dfsph.py).
 """
 from __future__ import annotations
 
@@ -102,6 +103,56 @@ def build(pos: np.ndarray, grid: GridSpec):
     starts = np.empty(grid.n_cells + 1, np.int64)
     counting_sort(cell, grid.n_cells, order, starts)
     return order, starts, cell
+
+
+TABLE_CAP = {2: 40, 3: 160}
+"""Neighbour-table capacity per particle (fluid and boundary tables each). At rest a particle has ~12 (2D) / ~33
+(3D) neighbours within h = 2 spacings; the cap allows ~3x rest density. Extra neighbours of a denser spot are
+dropped (counted in ``overflow``, the largest excess seen) rather than overrunning the table."""
+
+
+@nb.njit(parallel=True, **JIT)
+def neighbour_tables(x, starts, bx, bstarts, lo, inv_h, nx, ny, nz, h2, cnt, tab, bcnt, btab):
+    """One grid pass filling the fixed-capacity fluid and boundary neighbour tables (int32, rows i: the first
+    cnt[i] / bcnt[i] entries of tab[i] / btab[i] are the fluid / boundary neighbours j != i closer than h, in cell
+    order); returns the largest number of neighbours that did not fit. Built once per (sub)step and reused by every
+    solver pass of it (pbf.py, dfsph.py)."""
+    n = x.shape[1]
+    cap = tab.shape[1]
+    cap1 = cap - 1
+    over = np.zeros(n, np.int32)
+    for i in nb.prange(n):
+        xi = x[0, i]
+        yi = x[1, i]
+        zi = x[2, i]
+        cx = cell_coord(xi, lo[0], inv_h, nx)
+        cy = cell_coord(yi, lo[1], inv_h, ny)
+        cz = cell_coord(zi, lo[2], inv_h, nz)
+        k = 0
+        kb = 0
+        for z in range(max(cz - 1, 0), min(cz + 2, nz)):
+            for y in range(max(cy - 1, 0), min(cy + 2, ny)):
+                row = (z * ny + y) * nx
+                c0 = row + max(cx - 1, 0)
+                c1 = row + min(cx + 2, nx)
+                for j in range(np.uint64(starts[c0]), np.uint64(starts[c1])):
+                    dx = xi - x[0, j]
+                    dy = yi - x[1, j]
+                    dz = zi - x[2, j]
+                    # branch-free: write every candidate into the next free slot, keep it only if it is a
+                    # neighbour (~30 % of the candidates are: a branch here mispredicts)
+                    tab[i, min(k, cap1)] = j
+                    k += (dx * dx + dy * dy + dz * dz < h2) & (j != np.uint64(i))
+                for j in range(np.uint64(bstarts[c0]), np.uint64(bstarts[c1])):
+                    dx = xi - bx[0, j]
+                    dy = yi - bx[1, j]
+                    dz = zi - bx[2, j]
+                    btab[i, min(kb, cap1)] = j
+                    kb += dx * dx + dy * dy + dz * dz < h2
+        cnt[i] = k if k < cap else cap1         # on overflow the last slot holds the last candidate: dropped
+        bcnt[i] = kb if kb < cap else cap1
+        over[i] = max(k, kb) - cap
+    return max(over.max(), 0)
 
 
 @nb.njit(parallel=True, **JIT)

@@ -30,7 +30,7 @@ import numpy as np
 
 from water_sim.constants import GRAVITY, WATER_DENSITY
 from water_sim.particles.kernels import JIT, pick, poly6, spiky_grad_over_r
-from water_sim.particles.neighbours import cell_coord
+from water_sim.particles.neighbours import TABLE_CAP, neighbour_tables
 from water_sim.particles.wcsph import ParticleSolver
 
 EPS_RELAX = 0.01
@@ -42,55 +42,6 @@ JITTER = 1e-3
 exactly, and two of them clamped onto the floor would then coincide, where the spiky gradient vanishes and they
 could never separate again (seen in a 20k dam break before this)."""
 """Over-relaxation of the Jacobi position corrections."""
-
-
-TABLE_CAP = {2: 40, 3: 160}
-"""Neighbour-table capacity per particle (fluid and boundary tables each). At rest a particle has ~12 (2D) / ~33
-(3D) neighbours within h = 2 spacings; the cap allows ~3x rest density. Extra neighbours of a denser spot are
-dropped (counted in ``overflow``, the largest excess seen) rather than overrunning the table."""
-
-
-@nb.njit(parallel=True, **JIT)
-def _tables(x, starts, bx, bstarts, lo, inv_h, nx, ny, nz, h2, cnt, tab, bcnt, btab):
-    """One grid pass filling the fixed-capacity fluid and boundary neighbour tables (int32); returns the largest
-    number of neighbours that did not fit."""
-    n = x.shape[1]
-    cap = tab.shape[1]
-    over = np.zeros(n, np.int32)
-    for i in nb.prange(n):
-        xi = x[0, i]
-        yi = x[1, i]
-        zi = x[2, i]
-        cx = cell_coord(xi, lo[0], inv_h, nx)
-        cy = cell_coord(yi, lo[1], inv_h, ny)
-        cz = cell_coord(zi, lo[2], inv_h, nz)
-        k = 0
-        kb = 0
-        for z in range(max(cz - 1, 0), min(cz + 2, nz)):
-            for y in range(max(cy - 1, 0), min(cy + 2, ny)):
-                row = (z * ny + y) * nx
-                c0 = row + max(cx - 1, 0)
-                c1 = row + min(cx + 2, nx)
-                for j in range(starts[c0], starts[c1]):
-                    dx = xi - x[0, j]
-                    dy = yi - x[1, j]
-                    dz = zi - x[2, j]
-                    if dx * dx + dy * dy + dz * dz < h2 and j != i:
-                        if k < cap:
-                            tab[i, k] = j
-                        k += 1
-                for j in range(bstarts[c0], bstarts[c1]):
-                    dx = xi - bx[0, j]
-                    dy = yi - bx[1, j]
-                    dz = zi - bx[2, j]
-                    if dx * dx + dy * dy + dz * dz < h2:
-                        if kb < cap:
-                            btab[i, kb] = j
-                        kb += 1
-        cnt[i] = min(k, cap)
-        bcnt[i] = min(kb, cap)
-        over[i] = max(k, kb) - cap
-    return max(over.max(), 0)
 
 
 @nb.njit(parallel=True, **JIT)
@@ -268,7 +219,7 @@ class PBF(ParticleSolver):
                                self.box_hi)
         starts = self._sort(extra3=("xp",), key="xp")
         lo, inv_h, nx, ny, nz = self._g()
-        over = pick(_tables, self.n)(self.xp, starts, b.pos, b.starts, lo, inv_h, nx, ny, nz, f32(self.h ** 2),
+        over = pick(neighbour_tables, self.n)(self.xp, starts, b.pos, b.starts, lo, inv_h, nx, ny, nz, f32(self.h ** 2),
                                      self.cnt, self.tab, self.bcnt, self.btab)
         self.overflow = max(self.overflow, int(over))
         off, idx, boff, bidx = self.cnt, self.tab, self.bcnt, self.btab

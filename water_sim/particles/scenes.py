@@ -20,7 +20,7 @@ from water_sim.constants import GRAVITY
 from water_sim.particles.boundaries import box_obstacle, tank_walls
 
 SCENES = ("dam_break", "tank", "drop")
-SOLVERS = ("wcsph", "pbf", "lennard_jones")
+SOLVERS = ("wcsph", "pbf", "dfsph", "lennard_jones")
 MAX_PARTICLES = 250_000
 """Default cap on fluid particles (config.max_particles may lower or raise it up to HARD_MAX_PARTICLES)."""
 HARD_MAX_PARTICLES = 2_000_000
@@ -52,6 +52,13 @@ class SPHConfig:
     pbf_substeps: int = 8
     frame_dt: float = 1.0 / 60.0         # PBF step = frame_dt / pbf_substeps
     xsph: float = 0.02                   # PBF XSPH viscosity c
+    dfsph_max_error: float = 0.001       # DFSPH density solver: mean compression target (fraction of rho0)
+    dfsph_max_div_error: float = 0.001   # DFSPH divergence solver: mean dt * div(v) target
+    dfsph_max_iterations: int = 100      # per solver and step
+    dfsph_viscosity: float = 1e-4        # DFSPH kinematic viscosity nu (m^2/s), fluid and walls
+    dfsph_xsph: float = 0.02             # DFSPH XSPH velocity smoothing c per step
+    dfsph_max_dt: float = 0.005          # s, DFSPH step cap (the step is CFL-adaptive below it)
+    cfl: float = 0.4                     # DFSPH step dt = cfl spacing / max speed
     max_particles: int = MAX_PARTICLES
     gravity: float = GRAVITY
 
@@ -73,6 +80,14 @@ class SPHConfig:
             raise ValueError("viscosity must be in [0, 1] and xsph in [0, 0.5]")
         if not (1 <= int(self.pbf_iterations) <= 100 and 1 <= int(self.pbf_substeps) <= 100):
             raise ValueError("pbf_iterations and pbf_substeps must be in [1, 100]")
+        for name, lo, hi in (("dfsph_max_error", 1e-5, 0.05), ("dfsph_max_div_error", 1e-5, 0.05),
+                             ("dfsph_viscosity", 0.0, 0.1), ("dfsph_max_dt", 1e-5, 0.05), ("cfl", 0.05, 1.0),
+                             ("dfsph_xsph", 0.0, 0.5)):
+            val = float(getattr(self, name))
+            if not (math.isfinite(val) and lo <= val <= hi):
+                raise ValueError(f"{name} must be in [{lo}, {hi}], got {val}")
+        if not 1 <= int(self.dfsph_max_iterations) <= 1000:
+            raise ValueError("dfsph_max_iterations must be in [1, 1000]")
         dims = [self.tank_length, self.tank_height] + ([self.tank_width] if self.dimensions == 3 else [])
         if dx > min(dims) / 4.0:
             raise ValueError(f"particle_spacing {dx} m is too coarse for the tank (needs <= {min(dims) / 4} m)")
