@@ -4,7 +4,6 @@ The recording is read with rerun's own reader (RrdReader), as a user's tool woul
 counts are checked against the scene's configuration (config/test_scene.yaml), and the logged surfaces against
 the library evaluated in this process (the viewer must show the same water as the topics)."""
 import io
-import os
 import signal
 import subprocess
 import sys
@@ -183,7 +182,7 @@ def _water_fraction(png: bytes) -> float:
     25+, dark to mid brightness. The views' sky background (150, 190, 225) and the grey floor grid fail it."""
     from PIL import Image
     rgb = np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), np.int32)
-    r, g, b = rgb[..., 0], rgb[..., 1], rgb[..., 2]
+    r, b = rgb[..., 0], rgb[..., 2]
     water = (b - r > 25) & (r < 110) & (b < 200)
     return float(water.mean())
 

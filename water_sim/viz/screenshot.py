@@ -10,12 +10,20 @@ view (by name).
 from __future__ import annotations
 
 import argparse
+import shutil
 import socket
 import sys
 import time
 from pathlib import Path
 
 LOAD_TIMEOUT_S = 60.0
+
+
+def viewer_executable() -> str | None:
+    """The ``rerun`` viewer of this environment (rerun-sdk installs it beside the interpreter), also when the
+    venv is not activated (PATH lacks it); None: look it up on PATH."""
+    candidate = Path(sys.executable).with_name("rerun")
+    return str(candidate) if candidate.is_file() else shutil.which("rerun")
 
 
 def free_port() -> int:
@@ -28,7 +36,8 @@ def screenshot(rrd: str | Path, sim_time: float, view: str | None = None, settle
     """PNG bytes of the viewer showing ``rrd`` at ``sim_time`` (s): the whole window, or the view named ``view``.
     Raises RuntimeError when the viewer cannot start, load the file or find the view."""
     from rerun.experimental import ViewerClient
-    viewer = ViewerClient.spawn(headless=True, port=free_port(), hide_welcome_screen=True)
+    viewer = ViewerClient.spawn(headless=True, port=free_port(), hide_welcome_screen=True,
+                                executable_path=viewer_executable())
     try:
         viewer.open(str(Path(rrd).resolve()))
         deadline = time.monotonic() + LOAD_TIMEOUT_S
