@@ -83,11 +83,11 @@ def test_cli_writes_every_entity_with_its_shape_and_frame_count(recording):
         "/images/pool/height": ("Image:buffer", n_pool * 4),
         "/images/ocean/caustics": ("Image:buffer", n_ocean),
         "/images/pool/caustics": ("Image:buffer", n_pool),
-        "/plots/probes/ocean_centre_height_m": ("Scalars:scalars", 1),
-        "/plots/probes/pool_centre_height_m": ("Scalars:scalars", 1),
-        "/plots/sph/sph_density_error_mean_pct": ("Scalars:scalars", 1),
-        "/plots/timing/ocean": ("Scalars:scalars", 1),
-        "/plots/timing/optics": ("Scalars:scalars", 1),
+        "/plots/probes/centre_heights_m": ("Scalars:scalars", 2),   # ocean, pool
+        "/plots/sph/density_error_pct": ("Scalars:scalars", 2),     # mean, max
+        "/plots/sph/sph_front_Z": ("Scalars:scalars", 1),
+        "/plots/timing/step_ms": ("Scalars:scalars", 5),            # ocean, pool, sph, optics, logging
+        "/plots/progress/frame_rate_hz": ("Scalars:scalars", 1),
     }
     for entity, (component, length) in per_frame.items():
         assert entity in rec, f"{entity} missing; have {sorted(rec)}"

@@ -15,6 +15,7 @@ to; never ``spawn`` and never a recording without a sink.
 """
 from __future__ import annotations
 
+import math
 import socket
 import time
 from pathlib import Path
@@ -44,6 +45,14 @@ _WATER_SKY = np.array([190, 215, 235], np.float64)
 _FOAM = np.array([235, 240, 245], np.float64)
 _FLOOR = np.array([194, 178, 128], np.float64)   # sand
 
+
+SCALAR_GROUPS = {
+    "plots/probes/centre_heights_m": ("ocean_centre_height_m", "pool_centre_height_m"),
+    "plots/sph/density_error_pct": ("sph_density_error_mean_pct", "sph_density_error_max_pct"),
+    "plots/timing/step_ms": ("ocean", "ocean_step", "pool", "sph", "optics", "logging"),
+}
+"""Plot entities that carry several series (probe names of SceneFrame.probes / timings_ms)."""
+_GROUPED = {n for names in SCALAR_GROUPS.values() for n in names}
 
 WATER_ALPHA = 200
 """Opacity of the water surfaces (of 255): the caustics-lit floors show through."""
@@ -161,9 +170,11 @@ def blueprint(pool_eye=None, sph_eye=None) -> rrb.Blueprint:
                                                                         look_target=sph_eye[1])))
     images = [rrb.Spatial2DView(name=f"{w} {kind}", origin=f"images/{w}/{kind}")
               for w in ("ocean", "pool") for kind in ("height", "caustics")]
-    plots = [rrb.TimeSeriesView(name="Probe heights (m)", origin="plots/probes"),
+    plots = [rrb.TimeSeriesView(name="Heights (m)", origin="plots", contents=["+ plots/probes/**",
+                                                                         "+ plots/bodies/**"]),
              rrb.TimeSeriesView(name="Step times (ms)", origin="plots/timing"),
-             rrb.TimeSeriesView(name="SPH", origin="plots/sph")]
+             rrb.TimeSeriesView(name="SPH", origin="plots/sph"),
+             rrb.TimeSeriesView(name="Progress", origin="plots/progress")]
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Vertical(*views3d[:2], row_shares=[1] * len(views3d[:2])),
@@ -186,6 +197,7 @@ class RerunScene:
         self.frames = 0
         self.log_ms: list[float] = []
         self._eyes = None
+        self._groups: dict[str, list[str]] = {}   # grouped plot entity -> its series, fixed at the first frame
 
     # --- sinks --------------------------------------------------------------------------------------------
 
@@ -252,17 +264,37 @@ class RerunScene:
             self._body(body)
         if frame.sph is not None:
             self._particles(frame)
-        for name, value in frame.probes.items():
-            group = "sph" if name.startswith("sph_") else "probes"
-            rec.log(f"plots/{group}/{name}", rr.Scalars(value))
-        for name, value in {**frame.timings_ms, **(progress or {})}.items():
-            rec.log(f"plots/timing/{name}", rr.Scalars(value))
-        if self.log_ms:
-            rec.log("plots/timing/logging", rr.Scalars(self.log_ms[-1]))
+        self._scalars(frame, progress or {})
         self.frames += 1
         ms = 1e3 * (time.perf_counter() - start)
         self.log_ms.append(ms)
         return ms
+
+    def _scalars(self, frame: SceneFrame, progress: dict) -> None:
+        """Plots: the fixed groups as one multi-series entity each (one log call per group; the series names are
+        static), the bodies' heights (they come and go) and the rest as one entity per value."""
+        values = {**frame.probes, **frame.timings_ms, **progress}
+        values["logging"] = self.log_ms[-1] if self.log_ms else math.nan   # the previous frame's
+        for path, names in SCALAR_GROUPS.items():
+            if path not in self._groups:
+                present = [n for n in names if n in values]
+                if not present:
+                    continue
+                self._groups[path] = present
+                self.rec.log(path, rr.SeriesLines(names=present), static=True)
+            self.rec.log(path, rr.Scalars([values.pop(n, math.nan) for n in self._groups[path]]))
+        for name, value in values.items():
+            if name in _GROUPED:
+                continue
+            if name.endswith("_z_m") and not name.startswith("sph_"):
+                path = f"plots/bodies/{name}"
+            elif name.startswith("sph_"):
+                path = f"plots/sph/{name}"
+            elif name in progress:
+                path = f"plots/progress/{name}"
+            else:
+                path = f"plots/probes/{name}"
+            self.rec.log(path, rr.Scalars(value))
 
     def _surface(self, water: str, grid, eye, foam: bool) -> None:
         path = f"world/{water}/surface"
