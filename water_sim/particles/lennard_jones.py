@@ -13,7 +13,9 @@ A pairwise dashpot -zeta ((v_i - v_j).r_hat) r_hat with zeta = DAMPING sqrt(2 k)
 pair's natural frequency) lets it settle; both pair terms are
 antisymmetric, so momentum is conserved. Symplectic Euler with the fixed step dt = 0.1 r0 / sqrt(k) (the stiffest
 mode, ~4 sqrt(k) / r0 with ~8 neighbours, times dt stays ~0.4 < 2). Density/pressure arrays are the SPH poly6
-density (for density_error) and 0.
+density (for density_error) and 0. Both loop over the neighbour tables filled once per step after the sort
+(``neighbours.neighbour_tables``, as wcsph.py): the fluid table holds the pairs within the cutoff h (up to its
+capacity, ``overflow``).
 """
 from __future__ import annotations
 
@@ -25,7 +27,7 @@ import numpy as np
 
 from water_sim.constants import GRAVITY, WATER_DENSITY
 from water_sim.particles.kernels import JIT, pick
-from water_sim.particles.neighbours import cell_coord
+from water_sim.particles.neighbours import pair
 from water_sim.particles.wcsph import ParticleSolver, _density_pressure, _integrate
 
 K_FACTOR = 20.0
@@ -38,48 +40,35 @@ DAMPING = 0.1
 
 
 @nb.njit(parallel=True, **JIT)
-def _lj_forces(x, v, starts, bx, bstarts, lo, inv_h, nx, ny, nz, h, r0, k, zeta, gx, gy, gz, a):
-    h2 = h * h
+def _lj_forces(x, v, cnt, tab, bx, bcnt, btab, r0, k, zeta, gx, gy, gz, a):
     r02 = r0 * r0
     for i in nb.prange(x.shape[1]):
         xi = x[0, i]
         yi = x[1, i]
         zi = x[2, i]
-        cx = cell_coord(xi, lo[0], inv_h, nx)
-        cy = cell_coord(yi, lo[1], inv_h, ny)
-        cz = cell_coord(zi, lo[2], inv_h, nz)
         ax = np.float32(0.0)
         ay = np.float32(0.0)
         az = np.float32(0.0)
-        for z in range(max(cz - 1, 0), min(cz + 2, nz)):
-            for y in range(max(cy - 1, 0), min(cy + 2, ny)):
-                row = (z * ny + y) * nx
-                c0 = row + max(cx - 1, 0)
-                c1 = row + min(cx + 2, nx)
-                for j in range(np.uint64(starts[c0]), np.uint64(starts[c1])):
-                    dx = xi - x[0, j]
-                    dy = yi - x[1, j]
-                    dz = zi - x[2, j]
-                    r2 = dx * dx + dy * dy + dz * dz
-                    if r2 < h2 and r2 > 0.0:
-                        q = r02 / r2                      # (r0/r)^2
-                        vr = (v[0, i] - v[0, j]) * dx + (v[1, i] - v[1, j]) * dy + (v[2, i] - v[2, j]) * dz
-                        f = (k * (q * q - q) - zeta * vr) / r2   # k(..) r_hat / r -> k(..) x_ij / r^2
-                        ax += f * dx
-                        ay += f * dy
-                        az += f * dz
-                for j in range(np.uint64(bstarts[c0]), np.uint64(bstarts[c1])):
-                    dx = xi - bx[0, j]
-                    dy = yi - bx[1, j]
-                    dz = zi - bx[2, j]
-                    r2 = dx * dx + dy * dy + dz * dz
-                    if r2 < r02 and r2 > 0.0:
-                        q = r02 / r2
-                        vr = v[0, i] * dx + v[1, i] * dy + v[2, i] * dz
-                        f = (k * (q * q - q) - zeta * vr) / r2
-                        ax += f * dx
-                        ay += f * dy
-                        az += f * dz
+        for kk in range(cnt[i]):                  # the table holds the fluid j != i closer than the cutoff h
+            j = tab[i, kk]
+            dx, dy, dz, r2 = pair(xi, yi, zi, x, j)
+            if r2 > 0.0:
+                q = r02 / r2                      # (r0/r)^2
+                vr = (v[0, i] - v[0, j]) * dx + (v[1, i] - v[1, j]) * dy + (v[2, i] - v[2, j]) * dz
+                f = (k * (q * q - q) - zeta * vr) / r2   # k(..) r_hat / r -> k(..) x_ij / r^2
+                ax += f * dx
+                ay += f * dy
+                az += f * dz
+        for kk in range(bcnt[i]):
+            j = btab[i, kk]
+            dx, dy, dz, r2 = pair(xi, yi, zi, bx, j)
+            if r2 < r02 and r2 > 0.0:
+                q = r02 / r2
+                vr = v[0, i] * dx + v[1, i] * dy + v[2, i] * dz
+                f = (k * (q * q - q) - zeta * vr) / r2
+                ax += f * dx
+                ay += f * dy
+                az += f * dz
         a[0, i] = ax + gx
         a[1, i] = ay + gy
         a[2, i] = az + gz
@@ -97,21 +86,21 @@ class LennardJones(ParticleSolver):
         self.dt = 0.1 * self.r0 / math.sqrt(self.k)
         self.a = np.zeros((3, self.n), np.float32)
         self.pr = np.zeros(self.n, np.float32)
+        self._alloc_tables()
 
     def step(self, dt_limit: float = math.inf) -> float:
         dt = min(self.dt, dt_limit)
         f32 = np.float32
         b = self.boundary
-        lo, inv_h, nx, ny, nz = self._g()
         t0 = time.perf_counter()
-        starts = self._sort()
+        self._tables(self._sort())
         t1 = time.perf_counter()
-        pick(_density_pressure, self.n)(self.x, starts, b.pos, b.starts, b.psi, lo, inv_h, nx, ny, nz, f32(self.h ** 2),
-                          f32(self.kernel.poly6), f32(self.mass), f32(self.rho0), f32(0.0), self.rho, self.p, self.pr)
+        pick(_density_pressure, self.n)(self.x, self.cnt, self.tab, b.pos, self.bcnt, self.btab, b.psi,
+                                        f32(self.h ** 2), f32(self.kernel.poly6), f32(self.mass), f32(self.rho0),
+                                        f32(0.0), self.rho, self.p, self.pr)
         t2 = time.perf_counter()
-        pick(_lj_forces, self.n)(self.x, self.v, starts, b.pos, b.starts, lo, inv_h, nx, ny, nz, f32(self.h),
-                                 f32(self.r0),
-                   f32(self.k), f32(self.zeta), self.g[0], self.g[1], self.g[2], self.a)
+        pick(_lj_forces, self.n)(self.x, self.v, self.cnt, self.tab, b.pos, self.bcnt, self.btab, f32(self.r0),
+                                 f32(self.k), f32(self.zeta), self.g[0], self.g[1], self.g[2], self.a)
         t3 = time.perf_counter()
         pick(_integrate, self.n)(self.x, self.v, self.a, f32(dt))
         t4 = time.perf_counter()

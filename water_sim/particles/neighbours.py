@@ -14,8 +14,9 @@ row of 3 adjacent cells (x - 1 .. x + 1) is ONE contiguous index range
                 ...   # candidate neighbour j, test r^2 < h^2
 
 (the unsigned bounds let numba vectorise the inner loop, performance.md). ``neighbour_list`` stores the pairs
-found that way (CSR); ``neighbour_tables`` fills fixed-capacity tables in one pass for the solvers that loop over
-the same neighbours many times (pbf.py, dfsph.py).
+found that way (CSR); ``neighbour_tables`` fills fixed-capacity tables in one pass after each sort, and every
+solver (wcsph.py, lennard_jones.py, pbf.py, dfsph.py) loops over those tables instead of walking the grid itself
+(``pair`` reads one table entry).
 """
 from __future__ import annotations
 
@@ -116,7 +117,7 @@ def neighbour_tables(x, starts, bx, bstarts, lo, inv_h, nx, ny, nz, h2, cnt, tab
     """One grid pass filling the fixed-capacity fluid and boundary neighbour tables (int32, rows i: the first
     cnt[i] / bcnt[i] entries of tab[i] / btab[i] are the fluid / boundary neighbours j != i closer than h, in cell
     order); returns the largest number of neighbours that did not fit. Built once per (sub)step and reused by every
-    solver pass of it (pbf.py, dfsph.py)."""
+    solver pass of it (wcsph.py, lennard_jones.py, pbf.py, dfsph.py)."""
     n = x.shape[1]
     cap = tab.shape[1]
     cap1 = cap - 1
@@ -153,6 +154,15 @@ def neighbour_tables(x, starts, bx, bstarts, lo, inv_h, nx, ny, nz, h2, cnt, tab
         bcnt[i] = kb if kb < cap else cap1
         over[i] = max(k, kb) - cap
     return max(over.max(), 0)
+
+
+@nb.njit(inline="always", **JIT)
+def pair(xi, yi, zi, x, j):
+    """(dx, dy, dz, r^2) of x_i - x_j for the table entry j (column j of the (3, n) array x)."""
+    dx = xi - x[0, j]
+    dy = yi - x[1, j]
+    dz = zi - x[2, j]
+    return dx, dy, dz, dx * dx + dy * dy + dz * dz
 
 
 @nb.njit(parallel=True, **JIT)

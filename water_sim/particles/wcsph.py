@@ -1,6 +1,7 @@
 """Weakly compressible SPH (Becker & Teschner 2007, "Weakly compressible SPH for free surface flows", SCA 2007).
 
-Per step (float32, structure-of-arrays, particles re-sorted by grid cell every step, neighbours.py):
+Per step (float32, structure-of-arrays, particles re-sorted by grid cell every step and fixed-capacity neighbour
+tables filled once after the sort by ``neighbours.neighbour_tables``; density and forces loop over the tables):
   density   rho_i = sum_j m W_poly6(x_ij) + sum_b psi_b W_poly6(x_ib)  (boundary particles: Akinci 2012)
   pressure  Tait p = B ((rho/rho0)^7 - 1), B = rho0 c^2 / 7 (kappa = c^2), clamped at p >= 0: free-surface
             particles lack neighbours and would otherwise pull the surface into clumps (tensile instability;
@@ -32,7 +33,8 @@ import numpy as np
 from water_sim.constants import GRAVITY, WATER_DENSITY
 from water_sim.particles.boundaries import make_boundary
 from water_sim.particles.kernels import JIT, PARALLEL_FROM, constants, pick, poly6, spiky_grad_over_r
-from water_sim.particles.neighbours import GridSpec, cell_coord, cell_indices, counting_sort, gather_rows
+from water_sim.particles.neighbours import (TABLE_CAP, GridSpec, cell_indices, counting_sort, gather_rows,
+                                            neighbour_tables, pair)
 
 SUPPORT_FACTOR = 2.0
 """Kernel support h = SUPPORT_FACTOR x particle spacing."""
@@ -142,6 +144,24 @@ class ParticleSolver:
         self.ids, self._tmp1 = self._tmp1.reshape(-1), self.ids.reshape(1, -1)
         return self._starts
 
+    def _alloc_tables(self):
+        """The fixed-capacity fluid and boundary neighbour tables of ``_tables`` and their overflow counter."""
+        cap = TABLE_CAP[self.dim]
+        self.cnt = np.zeros(self.n, np.int32)
+        self.tab = np.zeros((self.n, cap), np.int32)
+        self.bcnt = np.zeros(self.n, np.int32)
+        self.btab = np.zeros((self.n, cap), np.int32)
+        self.overflow = 0
+
+    def _tables(self, starts):
+        """Fill the neighbour tables of the sorted x (neighbours.neighbour_tables); ``overflow`` keeps the largest
+        number of neighbours that did not fit."""
+        b = self.boundary
+        lo, inv_h, nx, ny, nz = self._g()
+        over = pick(neighbour_tables, self.n)(self.x, starts, b.pos, b.starts, lo, inv_h, nx, ny, nz,
+                                              np.float32(self.h ** 2), self.cnt, self.tab, self.bcnt, self.btab)
+        self.overflow = max(self.overflow, int(over))
+
     def max_speed(self) -> float:
         kernel = _max_speed2 if self.n >= PARALLEL_FROM else _max_speed2_serial
         return float(np.sqrt(kernel(self.v))) if self.n else 0.0
@@ -183,32 +203,22 @@ _max_speed2_serial = nb.njit(cache=True, error_model="numpy")(_max_speed2.py_fun
 
 
 @nb.njit(parallel=True, **JIT)
-def _density_pressure(x, starts, bx, bstarts, bpsi, lo, inv_h, nx, ny, nz, h2, c_poly6, mass, rho0, B,
-                      rho, p, pr):
+def _density_pressure(x, cnt, tab, bx, bcnt, btab, bpsi, h2, c_poly6, mass, rho0, B, rho, p, pr):
+    self_w = c_poly6 * h2 * h2 * h2            # W_poly6(0): the table holds j != i only
     for i in nb.prange(x.shape[1]):
         xi = x[0, i]
         yi = x[1, i]
         zi = x[2, i]
-        cx = cell_coord(xi, lo[0], inv_h, nx)
-        cy = cell_coord(yi, lo[1], inv_h, ny)
-        cz = cell_coord(zi, lo[2], inv_h, nz)
-        s = np.float32(0.0)
+        s = self_w
         sb = np.float32(0.0)
-        for z in range(max(cz - 1, 0), min(cz + 2, nz)):
-            for y in range(max(cy - 1, 0), min(cy + 2, ny)):
-                row = (z * ny + y) * nx
-                c0 = row + max(cx - 1, 0)
-                c1 = row + min(cx + 2, nx)
-                for j in range(np.uint64(starts[c0]), np.uint64(starts[c1])):
-                    dx = xi - x[0, j]
-                    dy = yi - x[1, j]
-                    dz = zi - x[2, j]
-                    s += poly6(dx * dx + dy * dy + dz * dz, h2, c_poly6)
-                for j in range(np.uint64(bstarts[c0]), np.uint64(bstarts[c1])):
-                    dx = xi - bx[0, j]
-                    dy = yi - bx[1, j]
-                    dz = zi - bx[2, j]
-                    sb += bpsi[j] * poly6(dx * dx + dy * dy + dz * dz, h2, c_poly6)
+        for k in range(cnt[i]):
+            j = tab[i, k]
+            dx, dy, dz, r2 = pair(xi, yi, zi, x, j)
+            s += poly6(r2, h2, c_poly6)
+        for k in range(bcnt[i]):
+            j = btab[i, k]
+            dx, dy, dz, r2 = pair(xi, yi, zi, bx, j)
+            sb += bpsi[j] * poly6(r2, h2, c_poly6)
         r = mass * s + sb
         rho[i] = r
         q = r / rho0
@@ -221,8 +231,7 @@ def _density_pressure(x, starts, bx, bstarts, bpsi, lo, inv_h, nx, ny, nz, h2, c
 
 
 @nb.njit(parallel=True, **JIT)
-def _forces(x, v, rho, pr, starts, bx, bstarts, bpsi, lo, inv_h, nx, ny, nz, h, c_grad, mass, alpha_c, gx, gy, gz,
-            a, a2):
+def _forces(x, v, rho, pr, cnt, tab, bx, bcnt, btab, bpsi, h, c_grad, mass, alpha_c, gx, gy, gz, a, a2):
     h2 = h * h
     eps = np.float32(0.01) * h2
     zero = np.float32(0.0)
@@ -235,41 +244,29 @@ def _forces(x, v, rho, pr, starts, bx, bstarts, bpsi, lo, inv_h, nx, ny, nz, h, 
         vzi = v[2, i]
         pri = pr[i]
         rhoi = rho[i]
-        cx = cell_coord(xi, lo[0], inv_h, nx)
-        cy = cell_coord(yi, lo[1], inv_h, ny)
-        cz = cell_coord(zi, lo[2], inv_h, nz)
         ax = np.float32(0.0)
         ay = np.float32(0.0)
         az = np.float32(0.0)
-        for z in range(max(cz - 1, 0), min(cz + 2, nz)):
-            for y in range(max(cy - 1, 0), min(cy + 2, ny)):
-                row = (z * ny + y) * nx
-                c0 = row + max(cx - 1, 0)
-                c1 = row + min(cx + 2, nx)
-                for j in range(np.uint64(starts[c0]), np.uint64(starts[c1])):
-                    dx = xi - x[0, j]
-                    dy = yi - x[1, j]
-                    dz = zi - x[2, j]
-                    r2 = dx * dx + dy * dy + dz * dz
-                    gw = spiky_grad_over_r(r2, h, c_grad)          # 0 outside the support
-                    vr = min((vxi - v[0, j]) * dx + (vyi - v[1, j]) * dy + (vzi - v[2, j]) * dz, zero)
-                    visc = -alpha_c * h * vr / ((r2 + eps) * np.float32(0.5) * (rhoi + rho[j]))
-                    f = -mass * (pri + pr[j] + visc) * gw
-                    ax += f * dx
-                    ay += f * dy
-                    az += f * dz
-                for j in range(np.uint64(bstarts[c0]), np.uint64(bstarts[c1])):
-                    dx = xi - bx[0, j]
-                    dy = yi - bx[1, j]
-                    dz = zi - bx[2, j]
-                    r2 = dx * dx + dy * dy + dz * dz
-                    gw = spiky_grad_over_r(r2, h, c_grad)
-                    vr = min(vxi * dx + vyi * dy + vzi * dz, zero)
-                    visc = -alpha_c * h * vr / ((r2 + eps) * rhoi)
-                    f = -bpsi[j] * (pri + pri + visc) * gw
-                    ax += f * dx
-                    ay += f * dy
-                    az += f * dz
+        for k in range(cnt[i]):
+            j = tab[i, k]
+            dx, dy, dz, r2 = pair(xi, yi, zi, x, j)
+            gw = spiky_grad_over_r(r2, h, c_grad)          # 0 at r = 0 (coincident particles)
+            vr = min((vxi - v[0, j]) * dx + (vyi - v[1, j]) * dy + (vzi - v[2, j]) * dz, zero)
+            visc = -alpha_c * h * vr / ((r2 + eps) * np.float32(0.5) * (rhoi + rho[j]))
+            f = -mass * (pri + pr[j] + visc) * gw
+            ax += f * dx
+            ay += f * dy
+            az += f * dz
+        for k in range(bcnt[i]):
+            j = btab[i, k]
+            dx, dy, dz, r2 = pair(xi, yi, zi, bx, j)
+            gw = spiky_grad_over_r(r2, h, c_grad)
+            vr = min(vxi * dx + vyi * dy + vzi * dz, zero)
+            visc = -alpha_c * h * vr / ((r2 + eps) * rhoi)
+            f = -bpsi[j] * (pri + pri + visc) * gw
+            ax += f * dx
+            ay += f * dy
+            az += f * dz
         a[0, i] = ax + gx
         a[1, i] = ay + gy
         a[2, i] = az + gz
@@ -300,6 +297,7 @@ class WCSPH(ParticleSolver):
         self.pr = np.zeros(self.n, np.float32)
         self.a = np.zeros((3, self.n), np.float32)
         self.a2 = np.zeros(self.n, np.float32)
+        self._alloc_tables()
 
     def stable_dt(self, v_max: float, a_max: float) -> float:
         dt = 0.4 * self.h / (self.c + v_max)
@@ -310,18 +308,16 @@ class WCSPH(ParticleSolver):
     def step(self, dt_limit: float = math.inf) -> float:
         """One step of at most dt_limit seconds; returns the step taken."""
         t0 = time.perf_counter()
-        starts = self._sort()
+        self._tables(self._sort())
         t1 = time.perf_counter()
         b = self.boundary
-        lo, inv_h, nx, ny, nz = self._g()
         f32 = np.float32
-        pick(_density_pressure, self.n)(self.x, starts, b.pos, b.starts, b.psi, lo, inv_h, nx, ny, nz, f32(self.h ** 2),
-                          f32(self.kernel.poly6), f32(self.mass), f32(self.rho0), f32(self.B), self.rho, self.p,
-                          self.pr)
+        tabs = (self.cnt, self.tab, b.pos, self.bcnt, self.btab, b.psi)
+        pick(_density_pressure, self.n)(self.x, *tabs, f32(self.h ** 2), f32(self.kernel.poly6), f32(self.mass),
+                                        f32(self.rho0), f32(self.B), self.rho, self.p, self.pr)
         t2 = time.perf_counter()
-        pick(_forces, self.n)(self.x, self.v, self.rho, self.pr, starts, b.pos, b.starts, b.psi, lo, inv_h, nx, ny, nz,
-                f32(self.h), f32(self.c_grad), f32(self.mass), f32(self.alpha * self.c),
-                self.g[0], self.g[1], self.g[2], self.a, self.a2)
+        pick(_forces, self.n)(self.x, self.v, self.rho, self.pr, *tabs, f32(self.h), f32(self.c_grad), f32(self.mass),
+                              f32(self.alpha * self.c), self.g[0], self.g[1], self.g[2], self.a, self.a2)
         t3 = time.perf_counter()
         a_max = float(np.sqrt(self.a2.max())) if self.n else 0.0
         dt = min(self.stable_dt(self.max_speed(), a_max), dt_limit)
