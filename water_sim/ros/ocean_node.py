@@ -167,7 +167,8 @@ class OceanNode(Node):
             view = scene_frame(self._world, self._scene_config, frame.snapshot, frame.pool, self._particles_state,
                                {"ocean_step": frame.snapshot.compute_ms})
             self._rerun.log_frame(view)
-        except ValueError as error:   # e.g. a caustics receiver the surface cannot light: log it, keep publishing
+        except Exception as error:   # noqa: BLE001 - the viewer is auxiliary: say so, keep publishing
+            # (a caustics receiver the surface cannot light, a full disk under the recording, ...)
             self.get_logger().warning(f"rerun logging skipped a frame: {error}", throttle_duration_sec=5.0)
 
     def _frame(self, t: float) -> "_Frame":
