@@ -194,7 +194,6 @@ class RerunScene:
         self.rec = recording
         self.time_origin = time_origin
         self._static_done: set[str] = set()
-        self.frames = 0
         self.log_ms: list[float] = []
         self._eyes = None
         self._groups: dict[str, list[str]] = {}   # grouped plot entity -> its series, fixed at the first frame
@@ -265,7 +264,6 @@ class RerunScene:
         if frame.sph is not None:
             self._particles(frame)
         self._scalars(frame, progress or {})
-        self.frames += 1
         ms = 1e3 * (time.perf_counter() - start)
         self.log_ms.append(ms)
         return ms
@@ -337,13 +335,11 @@ class RerunScene:
         if body.caustics is not None:
             cpath = f"{path}/caustics"
             if self._static(cpath):
-                local = _receiver_vertices(body.caustics, z_offset=0.002) - np.asarray(
-                    [0.0, 0.0, body.caustics.z], np.float32)
-                local[:, :2] -= np.asarray(body.position[:2], np.float32)
+                # the top-face receiver in the body's frame (it moves with the body's transform), 2 mm above it
+                local = _receiver_vertices(body.caustics, z_offset=0.002) - np.asarray(body.position, np.float32)
                 rows, cols = body.caustics.receiver.shape
-                self.rec.log(cpath, rr.Mesh3D.from_fields(vertex_positions=local + np.asarray(
-                    [0.0, 0.0, 0.5 * body.size[2]], np.float32), triangle_indices=grid_triangles(rows, cols)),
-                    static=True)
+                self.rec.log(cpath, rr.Mesh3D.from_fields(vertex_positions=local,
+                                                          triangle_indices=grid_triangles(rows, cols)), static=True)
             self.rec.log(cpath, rr.Mesh3D.from_fields(vertex_colors=floor_colours(body.caustics.irradiance)))
 
     def _particles(self, frame: SceneFrame) -> None:
