@@ -29,9 +29,9 @@ from water_sim_interfaces.srv import Disturb, RemoveBody, SampleSurface, SpawnBo
 
 from water_sim.ros import messages
 from water_sim.ros.parameters import (SPECS, START_ONLY, ocean_config_from, pool_config_from, ripple_config_from,
-                                      scene_config_from, sph_config_from)
+                                      scene_config_from, sph_config_from, world_from)
 from water_sim.scene import SceneScript, default_script, scene_frame
-from water_sim.world import OceanSnapshot, PoolSnapshot, World
+from water_sim.world import OceanSnapshot, PoolSnapshot
 
 MAX_SERVICE_POINTS = 1_000_000
 """sample_surface refuses larger requests (16 MB in, 56 MB out): a guard against absurd sizes."""
@@ -51,8 +51,7 @@ class OceanNode(Node):
         for spec in SPECS:
             self.declare_parameter(spec.name, spec.default, spec.descriptor())
         self._values = {spec.name: self.get_parameter(spec.name).value for spec in SPECS}
-        self._world = World(ocean_config_from(self._values), pool_config_from(self._values),
-                            ripple_config_from(self._values), sph_config_from(self._values))
+        self._world = world_from(self._values)
         # Queries run in their own callback group (a second executor thread, the world's query model), so they do
         # not wait for the frame being made; everything else is mutually exclusive in the default group.
         queries = MutuallyExclusiveCallbackGroup()

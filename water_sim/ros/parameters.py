@@ -17,7 +17,7 @@ from water_sim.scene import SceneConfig
 from water_sim.surfaces.ocean import OCEAN_MODELS, OceanConfig
 from water_sim.surfaces.sea_state import SPECTRUM_NAMES, SeaState
 from water_sim.surfaces.spreading import SPREADING_NAMES
-from water_sim.world import POOL_BOUNDARIES, PoolConfig, RippleConfig
+from water_sim.world import POOL_BOUNDARIES, PoolConfig, RippleConfig, World
 
 
 @dataclass(frozen=True)
@@ -200,6 +200,12 @@ def _sph_obstacles(values: dict) -> tuple:
     ox, oy, oz = (float(values[f"sph.origin_{k}"]) for k in "xyz")
     x0 = ox + float(values["sph.obstacle_x"])
     return (((x0, oy, oz), (x0 + width, oy + float(values["sph.tank_width"]), oz + height)),)
+
+
+def world_from(values: dict) -> World:
+    """The World these parameter values describe (raises ValueError when they cannot make one)."""
+    return World(ocean_config_from(values), pool_config_from(values), ripple_config_from(values),
+                 sph_config_from(values))
 
 
 def scene_config_from(values: dict) -> SceneConfig:

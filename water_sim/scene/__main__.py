@@ -30,13 +30,10 @@ def default_config() -> Path:
 
 
 def build_scene(config_file: Path):
-    from water_sim.ros.parameters import (load_parameter_file, ocean_config_from, pool_config_from,
-                                          ripple_config_from, scene_config_from, sph_config_from)
+    from water_sim.ros.parameters import load_parameter_file, scene_config_from, world_from
     from water_sim.scene import TestScene
-    from water_sim.world import World
     values = load_parameter_file(config_file)
-    world = World(ocean_config_from(values), pool_config_from(values), ripple_config_from(values),
-                  sph_config_from(values))
+    world = world_from(values)
     return TestScene(world, scene_config_from(values))
 
 
