@@ -464,17 +464,11 @@ class DFSPH(ParticleSolver):
                                                                     MIN_DENSITY_ITERATIONS, warm)
         t5 = time.perf_counter()
         pick(_advect_pressure, n)(self.x, self.v, f32(dt), self.kw, self.rho_hat, self.gain, f32(self.rho0),
-                                  self.box_lo,
-                                  self.box_hi, self.rho, self.p)
+                                  self.box_lo, self.box_hi, self.rho, self.p)
         t6 = time.perf_counter()
-        tm = self.timings
-        tm["neighbours"] += t1 - t0
-        tm["density"] += t2 - t1
-        tm["divergence"] += t3 - t2
-        tm["pressure"] += t5 - t4
-        tm["integration"] += (t4 - t3) + (t6 - t5)
+        self._count_step(neighbours=t1 - t0, density=t2 - t1, divergence=t3 - t2, pressure=t5 - t4,
+                         integration=(t4 - t3) + (t6 - t5))
         self.last_dt = dt
-        self.steps += 1
         return dt
 
     def state(self):

@@ -104,10 +104,5 @@ class LennardJones(ParticleSolver):
         t3 = time.perf_counter()
         pick(_integrate, self.n)(self.x, self.v, self.a, f32(dt))
         t4 = time.perf_counter()
-        tm = self.timings
-        tm["neighbours"] += t1 - t0
-        tm["density"] += t2 - t1
-        tm["forces"] += t3 - t2
-        tm["integration"] += t4 - t3
-        self.steps += 1
+        self._count_step(neighbours=t1 - t0, density=t2 - t1, forces=t3 - t2, integration=t4 - t3)
         return dt

@@ -241,10 +241,5 @@ class PBF(ParticleSolver):
                 f32(self.mass), f32(self.xsph), f32(1.0 / dt))
         self.v, self.vn = self.vn, self.v
         t3 = time.perf_counter()
-        tm = self.timings
-        tm["neighbours"] += t1 - t0
-        tm["density"] += td
-        tm["forces"] += t2 - t1 - td
-        tm["integration"] += t3 - t2
-        self.steps += 1
+        self._count_step(neighbours=t1 - t0, density=td, forces=t2 - t1 - td, integration=t3 - t2)
         return dt

@@ -162,6 +162,12 @@ class ParticleSolver:
                                               np.float32(self.h ** 2), self.cnt, self.tab, self.bcnt, self.btab)
         self.overflow = max(self.overflow, int(over))
 
+    def _count_step(self, **seconds: float) -> None:
+        """One step done: add the seconds of each of its phases to ``timings``."""
+        for phase, s in seconds.items():
+            self.timings[phase] += s
+        self.steps += 1
+
     def max_speed(self) -> float:
         kernel = _max_speed2 if self.n >= PARALLEL_FROM else _max_speed2_serial
         return float(np.sqrt(kernel(self.v))) if self.n else 0.0
@@ -323,17 +329,8 @@ class WCSPH(ParticleSolver):
         dt = min(self.stable_dt(self.max_speed(), a_max), dt_limit)
         pick(_integrate, self.n)(self.x, self.v, self.a, f32(dt))
         t4 = time.perf_counter()
-        tm = self.timings
-        tm["neighbours"] += t1 - t0
-        tm["density"] += t2 - t1
-        tm["forces"] += t3 - t2
-        tm["integration"] += t4 - t3
-        self.steps += 1
+        self._count_step(neighbours=t1 - t0, density=t2 - t1, forces=t3 - t2, integration=t4 - t3)
         return dt
-
-    def state(self):
-        s = super().state()
-        return s
 
     def restore(self, state):
         super().restore(state)
