@@ -18,11 +18,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numba as nb
 import numpy as np
 
-from water_sim.particles.kernels import JIT, KernelConstants, poly6
-from water_sim.particles.neighbours import GridSpec, build, cell_coord, gather_rows
+from water_sim.particles.kernels import KernelConstants, poly6_np
+from water_sim.particles.neighbours import GridSpec, build, gather_rows, neighbour_list
 
 
 def lattice(lo, hi, spacing: float) -> np.ndarray:
@@ -76,25 +75,16 @@ class BoundaryParticles:
         return self.pos.shape[1]
 
 
-@nb.njit(parallel=True, **JIT)
-def _psi(pos, starts, lo, inv_h, nx, ny, nz, h2, c_poly6, rho0, out):
-    for i in nb.prange(pos.shape[1]):
-        xi = pos[0, i]
-        yi = pos[1, i]
-        zi = pos[2, i]
-        cx = cell_coord(xi, lo[0], inv_h, nx)
-        cy = cell_coord(yi, lo[1], inv_h, ny)
-        cz = cell_coord(zi, lo[2], inv_h, nz)
-        s = np.float32(0.0)
-        for z in range(max(cz - 1, 0), min(cz + 2, nz)):
-            for y in range(max(cy - 1, 0), min(cy + 2, ny)):
-                row = (z * ny + y) * nx
-                for j in range(np.uint64(starts[row + max(cx - 1, 0)]), np.uint64(starts[row + min(cx + 2, nx)])):
-                    dx = xi - pos[0, j]
-                    dy = yi - pos[1, j]
-                    dz = zi - pos[2, j]
-                    s += poly6(dx * dx + dy * dy + dz * dz, h2, c_poly6)
-        out[i] = rho0 / s
+def boundary_kernel_sum(pos: np.ndarray, starts: np.ndarray, grid: GridSpec, kernel_of_r) -> np.ndarray:
+    """sum_k W(|x_b - x_k|) over the boundary particles k within h of each b, itself included (float64): the
+    denominator of Akinci's V_b = 1 / sum_k W_bk, for a kernel given as a numpy function of r. Set-up only."""
+    m = pos.shape[1]
+    if m == 0:
+        return np.zeros(0)
+    offsets, idx = neighbour_list(pos, pos, starts, grid, exclude_self=False)
+    own = np.repeat(np.arange(m), np.diff(offsets))
+    r = np.sqrt(((pos[:, own].astype(np.float64) - pos[:, idx]) ** 2).sum(axis=0))
+    return np.bincount(own, weights=kernel_of_r(r), minlength=m)
 
 
 def make_boundary(points: np.ndarray, grid: GridSpec, kernel: KernelConstants, rho0: float) -> BoundaryParticles:
@@ -106,9 +96,5 @@ def make_boundary(points: np.ndarray, grid: GridSpec, kernel: KernelConstants, r
     order, starts, _ = build(raw, grid)
     pos = np.empty_like(raw)
     gather_rows(raw, order, pos)
-    psi = np.empty(m, np.float32)
-    nx, ny, nz = grid.shape
-    if m:
-        _psi(pos, starts, grid.lo, grid.inv_h, nx, ny, nz, np.float32(kernel.h ** 2), np.float32(kernel.poly6),
-             np.float32(rho0), psi)
-    return BoundaryParticles(pos, psi, starts)
+    sums = boundary_kernel_sum(pos, starts, grid, lambda r: poly6_np(r, kernel.h, kernel.dim))
+    return BoundaryParticles(pos, (rho0 / sums).astype(np.float32), starts)

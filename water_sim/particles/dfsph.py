@@ -74,8 +74,9 @@ import numba as nb
 import numpy as np
 
 from water_sim.constants import GRAVITY, WATER_DENSITY
-from water_sim.particles.kernels import JIT, constants, pick, spiky, spiky_grad_over_r
-from water_sim.particles.neighbours import TABLE_CAP, neighbour_list, neighbour_tables
+from water_sim.particles.boundaries import boundary_kernel_sum
+from water_sim.particles.kernels import JIT, constants, pick, spiky, spiky_grad_over_r, spiky_np
+from water_sim.particles.neighbours import TABLE_CAP, neighbour_tables
 from water_sim.particles.wcsph import ParticleSolver, lattice_gradient_correction
 
 OMEGA = 0.5
@@ -307,14 +308,8 @@ def spiky_volumes(spacing: float, h: float, dim: int) -> float:
 
 def boundary_volumes(boundary, grid, h: float, dim: int) -> np.ndarray:
     """V_b = 1 / sum_b' W_spiky(x_b - x_b') over the boundary particles (Akinci 2012, with the spiky kernel)."""
-    m = boundary.count
-    if m == 0:
-        return np.zeros(0, np.float32)
-    offsets, idx = neighbour_list(boundary.pos, boundary.pos, boundary.starts, grid, False)
-    own = np.repeat(np.arange(m), np.diff(offsets))
-    r = np.sqrt(((boundary.pos[:, own].astype(np.float64) - boundary.pos[:, idx]) ** 2).sum(axis=0))
-    w = constants(h, dim).spiky * np.clip(h - r, 0.0, None) ** 3
-    return (1.0 / np.bincount(own, weights=w, minlength=m)).astype(np.float32)
+    sums = boundary_kernel_sum(boundary.pos, boundary.starts, grid, lambda r: spiky_np(r, h, dim))
+    return (1.0 / sums).astype(np.float32)
 
 
 class DFSPH(ParticleSolver):
