@@ -169,6 +169,26 @@ _OPTIONS = dict(cache=True, fastmath=True, error_model="numpy", nogil=True)
 _STEPS = (nb.njit(**_OPTIONS)(_steps), nb.njit(parallel=True, **_OPTIONS)(_steps))
 
 
+@nb.njit(inline="always", **_OPTIONS)
+def _water(wet, i, j):
+    return 0 <= i < wet.shape[0] and 0 <= j < wet.shape[1] and wet[i, j] != 0
+
+
+@nb.njit(inline="always", **_OPTIONS)
+def _in_foot(foot, a, b):
+    return 0 <= a < foot.shape[0] and 0 <= b < foot.shape[1] and foot[a, b] != 0
+
+
+@nb.njit(inline="always", **_OPTIONS)
+def _next_to_foot(foot, a, b):
+    """Whether cell (a, b) of the window touches the footprint (8-neighbourhood)."""
+    for da in range(-1, 2):
+        for db in range(-1, 2):
+            if _in_foot(foot, a + da, b + db):
+                return True
+    return False
+
+
 @nb.njit(**_OPTIONS)
 def _couple(u, wet, delta, foot, i0, j0):
     """Mueller-Fischer coupling on a window: lower the water columns of the footprint (foot != 0) by delta and
@@ -179,50 +199,23 @@ def _couple(u, wet, delta, foot, i0, j0):
     h, w = delta.shape
     removed = 0.0
     ring = 0
-    for a in range(-1, h + 1):
-        i = i0 + a
-        if i < 0 or i >= ny:
-            continue
+    for a in range(-1, h + 1):          # pass 1: the volume to move and the ring it goes to
         for b in range(-1, w + 1):
-            j = j0 + b
-            if j < 0 or j >= nx or wet[i, j] == 0:
-                continue
-            inside = 0 <= a < h and 0 <= b < w and foot[a, b] != 0
-            if inside:
-                removed += delta[a, b]
-                continue
-            near = False
-            for da in range(-1, 2):
-                for db in range(-1, 2):
-                    aa = a + da
-                    bb = b + db
-                    if 0 <= aa < h and 0 <= bb < w and foot[aa, bb] != 0:
-                        near = True
-            if near:
-                ring += 1
+            if _water(wet, i0 + a, j0 + b):
+                if _in_foot(foot, a, b):
+                    removed += delta[a, b]
+                elif _next_to_foot(foot, a, b):
+                    ring += 1
     if ring == 0:
         return 0
     share = np.float32(removed / ring)
-    for a in range(-1, h + 1):
-        i = i0 + a
-        if i < 0 or i >= ny:
-            continue
+    for a in range(-1, h + 1):          # pass 2: move it
         for b in range(-1, w + 1):
-            j = j0 + b
-            if j < 0 or j >= nx or wet[i, j] == 0:
-                continue
-            if 0 <= a < h and 0 <= b < w and foot[a, b] != 0:
-                u[i + 1, j + 1] -= delta[a, b]
-                continue
-            near = False
-            for da in range(-1, 2):
-                for db in range(-1, 2):
-                    aa = a + da
-                    bb = b + db
-                    if 0 <= aa < h and 0 <= bb < w and foot[aa, bb] != 0:
-                        near = True
-            if near:
-                u[i + 1, j + 1] += share
+            if _water(wet, i0 + a, j0 + b):
+                if _in_foot(foot, a, b):
+                    u[i0 + a + 1, j0 + b + 1] -= delta[a, b]
+                elif _next_to_foot(foot, a, b):
+                    u[i0 + a + 1, j0 + b + 1] += share
     return ring
 
 
