@@ -5,7 +5,7 @@
   (publisher and subscribers). A 64 MB shared-memory segment carries multi-MB samples between processes
   on one host; UDPv4 stays for everything else (other hosts, discovery). Built-in transports are off so
   only these two are used. Measured: 4 MB at 30 Hz with no loss, 16 MB at 34-51 msg/s
-  (shared/references/ros2-from-pypi.md).
+  (docs/performance.md, section Large messages).
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>

@@ -7,14 +7,15 @@ import pytest
 
 from water_sim.bench.dam_break_plot import MARTIN_MOYCE_N2_2, T_SCALE, dam_break_fluid, front
 from water_sim.particles import ParticleFluid, SPHConfig
-from water_sim.particles.dfsph import DFSPH
+from water_sim.particles.dfsph import DFSPH, DFSPHSettings
+from water_sim.particles.pbf import PBFSettings
 
 TANK = dict(scene="tank", particle_spacing=0.01, column_height=0.3, tank_length=0.4, tank_height=0.4)
 # The resting tank uses a 1 ms step cap, a 0.01 % mean density target and nu = 5e-3 (about the effective viscosity
 # of WCSPH's artificial viscosity here): at the defaults (5 ms, 0.1 %, 1e-4) the Jacobi residual of every step
 # stays in the velocity as a ~0.05-0.1 m/s random motion that nothing damps, and the pressure then averages
 # 20-70 % above rho g depth (measured).
-TANK_DFSPH = dict(solver="dfsph", dfsph_max_dt=0.001, dfsph_max_error=1e-4, dfsph_viscosity=0.005, **TANK)
+TANK_DFSPH = dict(solver="dfsph", solver_settings=DFSPHSettings(max_dt=0.001, max_error=1e-4, viscosity=0.005), **TANK)
 
 
 @pytest.fixture(scope="module")
@@ -128,16 +129,21 @@ def test_dfsph_blow_up_guard_restores_its_state():
     assert f.failed is None and np.allclose(f.positions, good, atol=1e-4)
 
 
-@pytest.mark.parametrize("kwargs", [dict(dfsph_max_error=0.0), dict(dfsph_max_error=0.5), dict(cfl=2.0),
-                                    dict(cfl=float("nan")), dict(dfsph_max_iterations=0), dict(dfsph_viscosity=-1.0),
-                                    dict(dfsph_max_dt=1.0), dict(dfsph_xsph=1.0)])
+@pytest.mark.parametrize("kwargs", [dict(max_error=0.0), dict(max_error=0.5), dict(cfl=2.0),
+                                    dict(cfl=float("nan")), dict(max_iterations=0), dict(viscosity=-1.0),
+                                    dict(max_dt=1.0), dict(xsph=1.0)])
 def test_dfsph_bad_configs_refused(kwargs):
     with pytest.raises(ValueError):
-        SPHConfig(solver="dfsph", **kwargs)
+        DFSPHSettings(**kwargs)
+
+
+def test_solver_settings_must_belong_to_the_solver():
+    with pytest.raises(ValueError, match="DFSPHSettings"):
+        SPHConfig(solver="dfsph", solver_settings=PBFSettings())
 
 
 def test_dfsph_is_a_registered_solver():
-    from water_sim.particles.scenes import SOLVERS
+    from water_sim.particles.solvers import SOLVERS
     assert "dfsph" in SOLVERS
     f = ParticleFluid(SPHConfig(solver="dfsph", scene="drop", particle_spacing=0.01, tank_length=0.6,
                                 tank_height=0.6, column_height=0.15, column_width=0.16))

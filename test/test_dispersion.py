@@ -1,4 +1,4 @@
-"""Dispersion relations against the published/computed values in shared/references/physics.md."""
+"""Dispersion relations against the published/computed values in docs/references.md, section Dispersion."""
 import math
 
 import numpy as np
@@ -6,7 +6,7 @@ import pytest
 
 from water_sim.surfaces import dispersion
 
-# Phase speed c = sqrt(g/k tanh kh) (m/s), physics.md table (computed, g = 9.81), quoted to 4 digits.
+# Phase speed c = sqrt(g/k tanh kh) (m/s), docs/references.md table (computed, g = 9.81), quoted to 4 digits.
 PHASE_SPEED_TABLE = [  # (wavelength m, depth m, c m/s)
     (10, 1, 2.949), (50, 1, 3.124), (100, 1, 3.130),
     (10, 10, 3.951), (50, 10, 8.147), (100, 10, 9.325),
@@ -22,13 +22,13 @@ def test_phase_speed_matches_table(wavelength, depth, expected):
 
 
 def test_shallow_water_limit_is_sqrt_gh():
-    # physics.md: shallow limit sqrt(g h) = 3.132 m/s at h = 1 m; kh = 2 pi / 10 000 is deep in the limit.
+    # docs/references.md: shallow limit sqrt(g h) = 3.132 m/s at h = 1 m; kh = 2 pi / 10 000 is deep in the limit.
     assert dispersion.phase_speed(2 * math.pi / 10_000.0, 1.0) == pytest.approx(3.132, abs=6e-4)
     assert dispersion.phase_speed(0.0, 1.0) == pytest.approx(math.sqrt(9.81), rel=1e-12)
 
 
 def test_capillary_gravity_minimum_phase_speed():
-    # physics.md: minimum phase speed 0.2312 m/s at lambda = 1.712 cm (sigma = 0.0728 N/m, rho = 1000).
+    # docs/references.md: minimum phase speed 0.2312 m/s at lambda = 1.712 cm (sigma = 0.0728 N/m, rho = 1000).
     wavelengths = np.linspace(0.005, 0.05, 200_001)
     k = 2 * math.pi / wavelengths
     c = dispersion.capillary_gravity_omega(k) / k

@@ -56,7 +56,7 @@ def test_significant_wave_height_of_the_field_matches_the_spectrum():
     assert sea.significant_wave_height() == pytest.approx(2.0, rel=2e-3)
 
 
-# (wavelength m, depth m, phase speed m/s): shared/references/physics.md table.
+# (wavelength m, depth m, phase speed m/s): docs/references.md, section Dispersion, table.
 @pytest.mark.parametrize("wavelength, depth, speed", [
     (10, math.inf, 3.951), (50, math.inf, 8.835), (100, math.inf, 12.495),
     (10, 10.0, 3.951), (50, 10.0, 8.147), (100, 10.0, 9.325),

@@ -29,7 +29,7 @@ EXPECTED_FIELDS = {
     SampleSurface: (
         {'surface': 'string', 'x': 'sequence<double>', 'y': 'sequence<double>',
          'stamp': 'builtin_interfaces/Time'},
-        {'success': 'boolean', 'message': 'string', 'z': 'sequence<double>',
+        {'success': 'boolean', 'message': 'string', 'stamp': 'builtin_interfaces/Time', 'z': 'sequence<double>',
          'normal_x': 'sequence<double>', 'normal_y': 'sequence<double>',
          'normal_z': 'sequence<double>', 'velocity_x': 'sequence<double>',
          'velocity_y': 'sequence<double>', 'velocity_z': 'sequence<double>'},

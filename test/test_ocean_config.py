@@ -5,11 +5,11 @@ import numpy as np
 import pytest
 
 from water_sim.surfaces.ocean import OCEAN_MODELS, OceanConfig, build_ocean
-from water_sim.surfaces.sea_state import SPECTRUM_NAMES, SeaState
-from water_sim.surfaces.spreading import SPREADING_NAMES
+from water_sim.surfaces.sea_state import SPECTRA, SeaState
+from water_sim.surfaces.spreading import SPREADINGS
 
 
-@pytest.mark.parametrize("model", OCEAN_MODELS)
+@pytest.mark.parametrize("model", OCEAN_MODELS.names())
 def test_every_model_answers_grid_sample_and_height_map(model):
     ocean = build_ocean(OceanConfig(model=model, grid_size=32, patch_size=64.0, choppiness=0.8))
     grid = ocean.grid(1.0)
@@ -21,8 +21,8 @@ def test_every_model_answers_grid_sample_and_height_map(model):
     assert ocean.geometry.origin == (-32.0, -32.0) and ocean.geometry.resolution == 2.0
 
 
-@pytest.mark.parametrize("spectrum", SPECTRUM_NAMES)
-@pytest.mark.parametrize("spreading", SPREADING_NAMES)
+@pytest.mark.parametrize("spectrum", SPECTRA.names())
+@pytest.mark.parametrize("spreading", SPREADINGS.names())
 def test_every_spectrum_and_spreading_builds_a_finite_ocean(spectrum, spreading):
     sea = SeaState(spectrum=spectrum, spreading=spreading, depth=15.0)
     grid = build_ocean(OceanConfig(sea_state=sea, grid_size=32, patch_size=200.0)).grid(0.5)
@@ -31,7 +31,7 @@ def test_every_spectrum_and_spreading_builds_a_finite_ocean(spectrum, spreading)
 
 @pytest.mark.parametrize("changes", [
     dict(model="spectral"), dict(grid_size=31), dict(patch_size=0.0), dict(choppiness=11.0),
-    dict(model="gerstner", choppiness=1.5), dict(origin=(math.nan, 0.0))])
+    dict(model="gerstner", choppiness=1.5), dict(centre=(math.nan, 0.0))])
 def test_invalid_configs_are_rejected(changes):
     with pytest.raises(ValueError):
         OceanConfig(**changes)

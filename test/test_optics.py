@@ -1,5 +1,5 @@
-"""Fresnel, Snell and caustics (water_sim.optics) against analytic numbers (shared/references/physics.md,
-"Caustics")."""
+"""Fresnel, Snell and caustics (water_sim.optics) against analytic numbers (docs/references.md,
+sections Optics and Caustics)."""
 import math
 
 import numpy as np

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 from rerun.chunk import RrdReader
 
-from water_sim.ros.parameters import load_parameter_file
+from water_sim.config.groups import load_parameter_file
 from water_sim.scene import SceneScript, ScriptEvent, TestScene
 from water_sim.scene.__main__ import build_scene, default_config
 

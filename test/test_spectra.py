@@ -1,4 +1,4 @@
-"""Spectra against published numbers (shared/references/physics.md): PM fully developed sea, DNV JONSWAP, TMA,
+"""Spectra against published numbers (docs/references.md, section Spectra): PM fully developed sea, DNV JONSWAP, TMA,
 Phillips."""
 import math
 
@@ -14,7 +14,7 @@ def moment(s, order=0):
     return np.trapezoid(OMEGA ** order * s, OMEGA)
 
 
-# Fully developed sea, physics.md (Stewart 2008; U19.5 = 1.026 U10): U10, Hs, Tp.
+# Fully developed sea, docs/references.md (Stewart 2008; U19.5 = 1.026 U10): U10, Hs, Tp.
 PM_TABLE = [(5, 0.561, 3.75), (10, 2.245, 7.49), (15, 5.05, 11.24), (20, 8.98, 14.98)]
 
 
@@ -32,7 +32,7 @@ def test_pierson_moskowitz_fully_developed_sea(u10, hs, tp):
 
 @pytest.mark.parametrize("gamma, expected", [(1.0, 1.000), (3.3, 1.0012), (5.0, 1.000)])
 def test_dnv_jonswap_hs_from_m0(gamma, expected):
-    # physics.md check values for Hs = 2, Tp = 8: 4 sqrt(m0) / Hs; quoted to 4 decimals.
+    # docs/references.md check values for Hs = 2, Tp = 8: 4 sqrt(m0) / Hs; quoted to 4 decimals.
     s = spectra.jonswap_dnv(OMEGA, 2.0, 8.0, gamma)
     assert 4 * math.sqrt(moment(s)) / 2.0 == pytest.approx(expected, abs=2e-4)
 
@@ -89,7 +89,7 @@ def test_tma_factor_limits():
 
 def test_phillips_variance_and_peak():
     # Omnidirectional Phillips S(k) = alpha/2 k^-3 exp(-1/(kL)^2): m0 = alpha L^2 / 4 (integral by substitution
-    # u = 1/(kL)^2), peak at k = sqrt(2/3)/L (physics.md).
+    # u = 1/(kL)^2), peak at k = sqrt(2/3)/L (docs/references.md).
     u = 12.0
     length = u ** 2 / 9.81
     k = np.geomspace(1e-5, 50.0, 1_000_001)

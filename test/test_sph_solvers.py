@@ -138,8 +138,9 @@ def test_disturb():
     dict(scene="pool"), dict(solver="sph"), dict(dimensions=4), dict(particle_spacing=0.0),
     dict(particle_spacing=float("nan")), dict(particle_spacing=0.5), dict(column_height=0.7),
     dict(column_width=2.0), dict(tank_length=-1.0), dict(origin=(0.0, 0.0)), dict(origin=(0, float("inf"), 0)),
-    dict(particle_spacing=0.0002), dict(max_particles=0), dict(pbf_iterations=0), dict(column_width=0.01),
-    dict(scene="drop", column_height=0.5), dict(obstacles=(((0.5, 0, 0), (0.501, 0.1, 0.1)),)),
+    dict(particle_spacing=0.0002), dict(max_particles=0), dict(column_width=0.01),
+    dict(scene="drop", column_height=0.5), dict(obstacle_x=0.5, obstacle_width=0.001, obstacle_height=0.1),
+    dict(obstacle_x=0.9, obstacle_width=0.2, obstacle_height=0.1),
 ])
 def test_bad_configs_refused(kwargs):
     with pytest.raises(ValueError):
@@ -154,7 +155,9 @@ def test_config_type_checked():
 def test_3d_tank_and_obstacle_run():
     f = ParticleFluid(SPHConfig(dimensions=3, scene="tank", particle_spacing=0.025, column_height=0.15,
                                 tank_length=0.3, tank_height=0.3, tank_width=0.2,
-                                obstacles=(((0.1, 0.05, 0.0), (0.2, 0.15, 0.1)),)))
+                                obstacle_x=0.1, obstacle_width=0.1, obstacle_y=0.05, obstacle_depth=0.1,
+                                obstacle_height=0.1))
+    np.testing.assert_allclose(np.array(f.config.obstacles), [[[0.1, 0.05, 0.0], [0.2, 0.15, 0.1]]], atol=1e-12)
     assert f.positions.shape == (f.n_particles, 3)
     f.advance_to(0.05)
     assert f.failed is None and f.density_error()[1] < 0.03
@@ -165,7 +168,8 @@ def test_pbf_tank_at_rest_keeps_density_error_at_real_time_settings():
     compression stays <= 1 %; single particles (the bottom layer, where Jacobi propagates the column's weight
     slowest) reach a few %."""
     cfg = SPHConfig(solver="pbf", **TANK)
-    assert cfg.frame_dt == pytest.approx(1 / 60) and cfg.pbf_substeps == 8 and cfg.pbf_iterations == 3
+    pbf = cfg.solver_settings
+    assert pbf.frame_dt == pytest.approx(1 / 60) and pbf.substeps == 8 and pbf.iterations == 3
     f = ParticleFluid(cfg)
     errors = []
     for t in (0.25, 0.5, 0.75, 1.0):
@@ -214,7 +218,7 @@ def test_sph_bench_rows():
 
 def test_pbf_never_takes_a_sliver_step():
     f = ParticleFluid(SPHConfig(solver="pbf", **TANK))
-    dt = f.config.frame_dt / f.config.pbf_substeps
+    dt = f.config.solver_settings.frame_dt / f.config.solver_settings.substeps
     assert f.advance_to(dt + 1e-9) == 1 and f.behind_s == pytest.approx(1e-9, abs=1e-12)
     assert f.advance_to(1.75 * dt) == 1 and f.t == pytest.approx(1.75 * dt) and f.behind_s == 0.0
     assert f.failed is None and f.solver.max_speed() < 1.0

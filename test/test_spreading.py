@@ -66,7 +66,7 @@ def test_donelan_banner_beta():
     assert spreading.donelan_banner_beta(2.0, 1.0) == pytest.approx(banner)
 
 
-@pytest.mark.parametrize("name", spreading.SPREADING_NAMES)
+@pytest.mark.parametrize("name", spreading.SPREADINGS.names())
 def test_spreading_peaks_in_the_mean_direction(name):
     d = spreading.make_spreading(name, 1.0, 10.0)(THETA, np.ones_like(THETA))
     at_mean = spreading.make_spreading(name, 1.0, 10.0)(np.zeros(1), np.ones(1))[0]

@@ -45,7 +45,8 @@ def test_pool_disturb_sample_and_reset():
     assert "pool" in message
     state = world.step_pool(0.0)
     assert state.height_map.max() == pytest.approx(0.05, rel=0.05)   # the bump, not yet spread
-    s = world.sample("pool", [12.0], [0.0], state.t)
+    s, t = world.sample("pool", [12.0], [0.0], state.t)
+    assert t == state.t
     assert s.z[0] == pytest.approx(0.05, rel=0.05)
     with pytest.raises(ValueError, match="only its current state"):
         world.sample("pool", [12.0], [0.0], state.t + 10 * POOL_SAMPLE_WINDOW)
@@ -83,12 +84,12 @@ def test_invalid_configurations_leave_the_running_world_untouched():
     world = World(SMALL_OCEAN, SMALL_POOL)
     pool = world.pool
     with pytest.raises(ValueError):
-        world.configure_pool(PoolConfig(boundary="sponge"))
+        world.reconfigure(pool=PoolConfig(boundary="sponge"))
     with pytest.raises(ValueError):
-        world.configure_pool(PoolConfig(depth=-1.0))
+        world.reconfigure(pool=PoolConfig(depth=-1.0))
     assert world.pool is pool
     with pytest.raises(ValueError):
-        world.configure_ocean(OceanConfig(grid_size=33))
+        world.reconfigure(ocean=OceanConfig(grid_size=33))
     assert world.ocean_config == SMALL_OCEAN
 
 

@@ -5,7 +5,7 @@ The numerical core (``water_sim.surfaces`` and friends) imports neither rclpy no
 import os as _os
 
 # numba (OpenMP) and FFTW threads in one process spin against each other unless OpenMP waits
-# passively (measured 0.42 ms -> 8 ms per N=256 frame, shared/references/performance.md). It must be
+# passively (measured 0.42 ms -> 8 ms per N=256 frame, docs/performance.md, section Threads). It must be
 # set before either library starts its threads, so it is set here, on first import of the package.
 _os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 

@@ -9,10 +9,11 @@ from __future__ import annotations
 import math
 import threading
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from water_sim.config.schema import check_settings, setting
 from water_sim.particles.fluid import ParticleFluid
 from water_sim.scene_clock import SceneClock
 from water_sim.particles.scenes import SPHConfig
@@ -30,24 +31,26 @@ POOL_BOUNDARIES = ("reflect", "absorb")
 OCEAN_BODY_STEP = 0.05
 """s: step of the bodies floating on the ocean."""
 POOL_SAMPLE_WINDOW = 0.1
-"""s: the pool and the ripples are simulated, only their current state exists; a query stamp must lie this close
-to it (farther from it the ocean is sampled without its ripples)."""
+"""s: the pool and the ripples are simulated, only their current state exists; an explicit query stamp must lie
+this close to it (farther from it the ocean is sampled without its ripples). No stamp means that state."""
 
 
 @dataclass(frozen=True)
 class PoolConfig:
     """An interactive height-field pool: a closed basin whose minimum corner is ``origin`` (m, in the world frame)."""
-    size_x: float = 10.0
-    size_y: float = 6.0
-    resolution: float = 0.05
-    depth: float = 1.0
-    damping: float = 0.1
-    boundary: str = "reflect"
-    origin: tuple[float, float] = (0.0, 0.0)
+    size_x: float = setting(10.0, "Pool length along x", unit="m", low=0.1, high=1000.0)
+    size_y: float = setting(6.0, "Pool width along y", unit="m", low=0.1, high=1000.0)
+    resolution: float = setting(0.05, "Pool cell size", unit="m", low=0.001, high=10.0)
+    depth: float = setting(1.0, "Still-water depth; wave speed sqrt(g depth)", unit="m", low=0.01, high=100.0)
+    damping: float = setting(0.1, "Damping rate of the columns' vertical velocity", unit="1/s", low=0.0, high=100.0)
+    boundary: str = setting("reflect", "Walls: reflect (volume conserved) or absorb (Mur)", choices=POOL_BOUNDARIES)
+    origin: tuple = setting((0.0, 0.0), "The pool's minimum corner in frame_id", unit="m", low=-1e6, high=1e6,
+                            components=("x", "y"))
+
+    def __post_init__(self):
+        check_settings(self)
 
     def build(self) -> HeightField:
-        if self.boundary not in POOL_BOUNDARIES:
-            raise ValueError(f"pool boundary must be one of {', '.join(POOL_BOUNDARIES)}, got {self.boundary!r}")
         return HeightField(self.size_x, self.size_y, self.resolution, self.depth, origin=self.origin,
                            damping=self.damping, boundary=self.boundary)
 
@@ -56,8 +59,13 @@ class PoolConfig:
 class RippleConfig:
     """The ripple layer over the ocean: a square of ``extent`` metres around the patch centre, on the ocean's
     cells; ``depth`` sets its wave speed sqrt(g depth)."""
-    extent: float = 64.0
-    depth: float = 2.0
+    extent: float = setting(64.0, "Side of the square ripple region around the patch centre (on the ocean's "
+                            "cells)", unit="m", low=0.1, high=100_000.0)
+    depth: float = setting(2.0, "Depth setting the ripples' wave speed sqrt(g depth)", unit="m", low=0.01,
+                           high=100.0)
+
+    def __post_init__(self):
+        check_settings(self)
 
     def build(self, ocean: PatchGeometry) -> RippleLayer:
         return RippleLayer(ocean, self.extent, self.depth)
@@ -95,147 +103,192 @@ class OceanSnapshot:
     compute_ms: float        # wall time it took to make this snapshot
 
 
-class World:
-    """The water bodies of a scene: the procedural ocean (with an optional ripple layer), an optional pool, and
-    the bodies floating on either.
+@dataclass(frozen=True)
+class WorldConfig:
+    """Which water bodies exist and how they are configured (None: that part is off)."""
+    ocean: OceanConfig = field(default_factory=OceanConfig)
+    pool: PoolConfig | None = None
+    ripples: RippleConfig | None = None
+    sph: SPHConfig | None = None
 
-    Stepping (``step``, ``step_pool``) and queries (``sample``) may run in two threads at once: the ocean has one
-    model instance for each (same config, so the same surface; the models reuse frame buffers and are not
-    thread-safe) and a lock for each, so a query does not wait for a frame being made; the simulated pool and
-    ripples have one state each, guarded by their own locks.
+
+@dataclass(frozen=True)
+class _Parts:
+    """Everything a configuration builds: replaced as a whole (``World._swap``), never edited field by field."""
+    config: WorldConfig
+    ocean: ProceduralSurface          # stepped by the frame thread
+    query_ocean: ProceduralSurface    # the same surface for queries (models reuse buffers: one per thread)
+    ripples: RippleLayer | None
+    pool: HeightField | None
+    pool_bodies: BodySystem | None
+    pool_clock: SceneClock
+    sph: ParticleFluid | None
+    sph_clock: SceneClock
+
+
+_KEEP = object()
+
+
+@dataclass(frozen=True)
+class Reconfiguration:
+    """A change built by ``World.prepare``, not yet in force."""
+    config: WorldConfig
+    parts: _Parts
+    expected: _Parts
+
+
+class World:
+    """The water bodies of a scene: the procedural ocean (with an optional ripple layer), an optional pool, an
+    optional particle fluid, and the bodies floating on the ocean or the pool.
+
+    Thread safety (the World enforces it; callers need no locks of their own):
+      - every public method may be called from any thread at any time;
+      - ``reconfigure`` and ``reset`` build everything new before taking any lock, then swap the parts while
+        holding every lock, so any other call sees the world wholly before or wholly after them;
+      - each part has its own lock, and a method reads which parts exist under the lock of the part it acts on
+        (check and act under one lock): a frame being made (``step``) does not hold up ocean queries (``sample``
+        uses its own model instance), the pool and the particle fluid step under their own locks;
+      - lock order, where several are held: ``_lock`` (bodies registry, pause), ``_step_lock`` (ocean stepping
+        model, ripples, ocean bodies), ``_query_lock``, ``_pool_lock``, ``_sph_lock``.
+    Snapshots (OceanSnapshot, PoolSnapshot, ParticleSnapshot) and ``bodies()`` are copies: immutable once returned.
     """
 
     def __init__(self, ocean_config: OceanConfig | None = None, pool_config: PoolConfig | None = None,
                  ripple_config: RippleConfig | None = None, sph_config: SPHConfig | None = None):
-        self._ocean_config = OceanConfig() if ocean_config is None else ocean_config
-        self._ocean: ProceduralSurface = build_ocean(self._ocean_config)
-        self._query_ocean: ProceduralSurface = build_ocean(self._ocean_config)
+        self._lock = threading.RLock()
         self._step_lock = threading.Lock()
         self._query_lock = threading.Lock()
+        self._pool_lock = threading.Lock()
+        self._sph_lock = threading.Lock()
+        config = WorldConfig(OceanConfig() if ocean_config is None else ocean_config, pool_config, ripple_config,
+                             sph_config)
+        self._parts = self._build(config, None)
         self._paused_at: float | None = None
         self._latest: OceanSnapshot | None = None
-        # The pool is simulated (stateful): one instance, one lock for stepping, queries and disturbances. Its
-        # simulated time 0 is the clock time of its first step, pauses not counted (``_pool_clock``).
-        self._pool_lock = threading.Lock()
-        self._pool_config = pool_config
-        self._pool = None if pool_config is None else pool_config.build()
-        self._pool_bodies = None if self._pool is None else BodySystem(self._pool)
-        self._pool_clock = SceneClock()
         # Bodies on the ocean float on the stepping ocean model and its ripples (they push the ripples; the
         # procedural ocean itself never changes); created with the first such body, its time 0 at that spawn.
         self._ocean_bodies: BodySystem | None = None
+        self._ocean_bodies_origin = 0.0
         self._body_surface: dict[int, tuple[str, int]] = {}   # world id -> (surface, id in that surface's system)
         self._next_body_id = 1
-        self._ripple_config = ripple_config
-        self._ripples = None if ripple_config is None else ripple_config.build(self._ocean.geometry)
-        # The particle fluid: its scene starts at the clock time of its first step (and again after a reset).
-        self._sph_lock = threading.Lock()
-        self._sph_config = sph_config
-        self._sph = None if sph_config is None else ParticleFluid(sph_config)
-        self._sph_clock = SceneClock()
 
     # --- configuration --------------------------------------------------------------------------------
 
+    @staticmethod
+    def _build(config: WorldConfig, old: _Parts | None, fresh: bool = False) -> _Parts:
+        """The parts of ``config``; parts whose config did not change are kept from ``old`` (with their state)
+        unless ``fresh``. Raises (ValueError, MemoryError, ...) before anything is swapped."""
+        keep = old is not None and not fresh
+        same_ocean = old is not None and old.config.ocean == config.ocean
+        if same_ocean:
+            ocean, query_ocean = old.ocean, old.query_ocean
+        else:
+            ocean, query_ocean = build_ocean(config.ocean), build_ocean(config.ocean)
+        if keep and config.ripples == old.config.ripples and (same_ocean or old.ocean.geometry == ocean.geometry):
+            ripples = old.ripples
+        else:
+            ripples = None if config.ripples is None else config.ripples.build(ocean.geometry)
+        if keep and config.pool == old.config.pool:
+            pool, pool_bodies, pool_clock = old.pool, old.pool_bodies, old.pool_clock
+        else:
+            pool = None if config.pool is None else config.pool.build()
+            pool_bodies, pool_clock = (None if pool is None else BodySystem(pool)), SceneClock()
+        if keep and config.sph == old.config.sph:
+            sph, sph_clock = old.sph, old.sph_clock
+        else:
+            sph, sph_clock = (None if config.sph is None else ParticleFluid(config.sph)), SceneClock()
+        return _Parts(config, ocean, query_ocean, ripples, pool, pool_bodies, pool_clock, sph, sph_clock)
+
+    def prepare(self, ocean=_KEEP, pool=_KEEP, ripples=_KEEP, sph=_KEEP) -> "Reconfiguration":
+        """Build every part a change needs (a part whose config is unchanged keeps its state) and change nothing;
+        raises (ValueError, MemoryError, ...) when the change cannot be made. ``apply`` then swaps it in."""
+        old = self._parts
+        current = old.config
+        config = WorldConfig(current.ocean if ocean is _KEEP else ocean, current.pool if pool is _KEEP else pool,
+                             current.ripples if ripples is _KEEP else ripples, current.sph if sph is _KEEP else sph)
+        if not isinstance(config.ocean, OceanConfig):
+            raise ValueError("the ocean cannot be removed: give an OceanConfig")
+        return Reconfiguration(config, old if config == current else self._build(config, old), old)
+
+    def apply(self, change: "Reconfiguration") -> WorldConfig:
+        """Swap in a prepared change, all at once. A new pool, ripple layer or particle fluid starts at rest;
+        bodies on a replaced pool are removed. Refused (nothing changes) if the world changed since ``prepare``."""
+        if change.parts is not change.expected:
+            self._swap(change.parts, expected=change.expected)
+        return change.config
+
+    def reconfigure(self, ocean=_KEEP, pool=_KEEP, ripples=_KEEP, sph=_KEEP) -> WorldConfig:
+        """Change any of the parts at once, all or nothing (``prepare`` then ``apply``): on any error nothing has
+        changed. Returns the configuration now in force."""
+        return self.apply(self.prepare(ocean, pool, ripples, sph))
+
+    def _swap(self, parts: _Parts, expected: _Parts, clear_bodies: bool = False) -> None:
+        with self._lock, self._step_lock, self._query_lock, self._pool_lock, self._sph_lock:
+            if self._parts is not expected:
+                # Another reconfigure/reset landed while these parts were built from the old ones: refuse rather
+                # than undo it (the caller may try again).
+                raise ValueError("the world was reconfigured concurrently; try again")
+            old, self._parts = self._parts, parts
+            self._latest = None
+            if clear_bodies:
+                self._ocean_bodies = None
+                self._body_surface.clear()
+            else:
+                if parts.pool is not old.pool:
+                    self._forget_bodies(POOL)
+                if self._ocean_bodies is not None:   # the bodies float on, on the new sea
+                    self._ocean_bodies.surface = self._ocean_surface_for_bodies(parts)
+
+    def _forget_bodies(self, surface: str) -> None:
+        """(_lock held) The ids of the bodies on ``surface`` are gone with it."""
+        for body_id in [i for i, (s, _) in self._body_surface.items() if s == surface]:
+            del self._body_surface[body_id]
+
+    @property
+    def config(self) -> WorldConfig:
+        return self._parts.config
+
     @property
     def ocean_config(self) -> OceanConfig:
-        return self._ocean_config
-
-    @property
-    def ocean(self) -> ProceduralSurface:
-        return self._ocean
-
-    def configure_ocean(self, config: OceanConfig) -> None:
-        """Replace the ocean model. Builds the new one first: on any error the running ocean stays untouched."""
-        if config == self._ocean_config:
-            return
-        ocean, query_ocean = build_ocean(config), build_ocean(config)
-        ripples = self._ripples
-        if self._ripple_config is not None and ocean.geometry != self._ocean.geometry:
-            ripples = self._ripple_config.build(ocean.geometry)   # on the new cells, at rest
-        with self._step_lock, self._query_lock:
-            self._ocean, self._query_ocean, self._ocean_config = ocean, query_ocean, config
-            self._ripples = ripples
-            self._latest = None
-            if self._ocean_bodies is not None:   # the bodies float on, on the new sea
-                self._ocean_bodies.surface = self._ocean_surface_for_bodies()
-
-    def configure_ripples(self, config: RippleConfig | None) -> None:
-        """Replace (or remove) the ripple layer; new ripples start at rest. Built first: on error nothing
-        changes."""
-        if config == self._ripple_config:
-            return
-        ripples = None if config is None else config.build(self._ocean.geometry)
-        with self._step_lock, self._query_lock:
-            self._ripples, self._ripple_config, self._latest = ripples, config, None
-            if self._ocean_bodies is not None:
-                self._ocean_bodies.surface = self._ocean_surface_for_bodies()
-
-    def configure_sph(self, config: SPHConfig | None) -> None:
-        """Replace (or remove) the particle fluid; the new scene starts at the next step. Built first."""
-        if config == self._sph_config:
-            return
-        fluid = None if config is None else ParticleFluid(config)
-        with self._sph_lock:
-            self._sph, self._sph_config = fluid, config
-            self._sph_clock.restart()
+        return self._parts.config.ocean
 
     @property
     def sph_config(self) -> SPHConfig | None:
-        return self._sph_config
+        return self._parts.config.sph
 
-    def restart_sph(self) -> str:
-        """The particle scene from its initial state again, starting at the next step."""
-        with self._sph_lock:
-            if self._sph is None:
-                raise ValueError("there is no particle fluid (sph.enabled)")
-            self._sph.reset()
-            self._sph_clock.restart()
-        return "particle scene restarted"
-
-    def step_sph(self, now: float, max_wall_s: float | None = None) -> ParticleSnapshot | None:
-        """Advance the particle fluid towards clock time ``now``, spending at most ``max_wall_s`` of wall time
-        (it then lags, and says so in ``behind_s``); the first step after a (re)start shows simulated time 0."""
-        now = validate_time(now)
-        with self._sph_lock:
-            fluid = self._sph
-            if fluid is None:
-                return None
-            start = time.perf_counter()
-            target = self._sph_clock.target(now)
-            if self._paused_at is None and target > fluid.t:
-                fluid.advance_to(target, max_wall_s=max_wall_s)
-            return ParticleSnapshot(
-                t=self._sph_clock.clock_time(fluid.t), positions=fluid.positions.astype(np.float32),
-                velocities=fluid.velocities.astype(np.float32), density=fluid.density.astype(np.float32),
-                pressure=fluid.pressure.astype(np.float32), density_error=fluid.density_error(),
-                behind_s=float(fluid.behind_s), failed=fluid.failed,
-                compute_ms=1e3 * (time.perf_counter() - start))
-
-    def _ocean_surface_for_bodies(self):
-        """(step lock held) What bodies on the ocean float on: the ocean, with its ripples when there are any."""
-        return self._ocean if self._ripples is None else RippledOcean(self._ocean, self._ripples)
-
-    def configure_pool(self, config: PoolConfig | None) -> None:
-        """Replace (or remove, with None) the pool; a new pool starts at rest. Built first: on error nothing
-        changes."""
-        if config == self._pool_config:
-            return
-        pool = None if config is None else config.build()
-        with self._pool_lock:
-            self._set_pool(pool, config)
+    @property
+    def ocean(self) -> ProceduralSurface:
+        """The ocean model (for its geometry and for evaluating it in this thread; the World steps another)."""
+        return self._parts.ocean
 
     @property
     def pool(self) -> HeightField | None:
-        return self._pool
+        """The pool's height field (live: read its geometry; its state changes as the world steps)."""
+        return self._parts.pool
+
+    @property
+    def ripples(self) -> RippleLayer | None:
+        return self._parts.ripples
 
     @property
     def surfaces(self) -> tuple[str, ...]:
-        return (OCEAN, POOL) if self._pool is not None else (OCEAN,)
+        return (OCEAN, POOL) if self._parts.pool is not None else (OCEAN,)
 
     @property
     def targets(self) -> tuple[str, ...]:
         """What ``disturb`` can act on."""
-        return self.surfaces + ((SPH,) if self._sph is not None else ())
+        parts = self._parts
+        return (OCEAN,) + ((POOL,) if parts.pool is not None else ()) + ((SPH,) if parts.sph is not None else ())
+
+    def restart_sph(self) -> str:
+        """The particle scene from its initial state again, starting at the next step."""
+        with self._sph_lock:
+            parts = self._parts
+            if parts.sph is None:
+                raise ValueError("there is no particle fluid (sph.enabled)")
+            parts.sph.reset()
+            parts.sph_clock.restart()
+        return "particle scene restarted"
 
     # --- time -----------------------------------------------------------------------------------------
 
@@ -246,63 +299,50 @@ class World:
     def set_paused(self, paused: bool, now: float) -> None:
         """Pause: the published state stays at the time of pausing; resume: it follows the clock again."""
         now = validate_time(now)
-        if paused and self._paused_at is None:
-            self._paused_at = now
-        elif not paused and self._paused_at is not None:
-            # The simulated bodies go on where they stopped.
-            with self._pool_lock:
-                self._pool_clock.resume(now - self._paused_at)
-            with self._sph_lock:
-                self._sph_clock.resume(now - self._paused_at)
-            with self._step_lock:
-                if self._ripples is not None:
-                    self._ripples.clock.resume(now - self._paused_at)
-            self._paused_at = None
+        with self._lock, self._step_lock, self._pool_lock, self._sph_lock:
+            if paused and self._paused_at is None:
+                self._paused_at = now
+            elif not paused and self._paused_at is not None:
+                # The simulated bodies go on where they stopped.
+                parts, paused_for = self._parts, now - self._paused_at
+                parts.pool_clock.resume(paused_for)
+                parts.sph_clock.resume(paused_for)
+                if parts.ripples is not None:
+                    parts.ripples.clock.resume(paused_for)
+                self._paused_at = None
+                self._latest = None
 
     def reset(self) -> str:
-        """Back to the initial state. The procedural ocean has no state besides its parameters."""
-        with self._step_lock, self._query_lock:
-            self._latest = None
-            self._ocean_bodies = None
-            if self._ripple_config is not None:
-                self._ripples = self._ripple_config.build(self._ocean.geometry)
-        with self._sph_lock:
-            if self._sph is not None:
-                self._sph.reset()
-                self._sph_clock.restart()
-        with self._pool_lock:
-            self._body_surface.clear()
-            if self._pool_config is not None:
-                self._set_pool(self._pool_config.build(), self._pool_config)
-                return "pool and ripples back at rest, bodies removed; the ocean is a closed-form function of time"
+        """Back to the initial state: pool, ripples and particle fluid at rest, bodies removed (built first, then
+        swapped). The procedural ocean has no state besides its parameters."""
+        old = self._parts
+        self._swap(self._build(old.config, old, fresh=True), expected=old, clear_bodies=True)
+        if old.config.pool is not None:
+            return "pool and ripples back at rest, bodies removed; the ocean is a closed-form function of time"
         return "ripples back at rest, bodies removed; the ocean is a closed-form function of time"
-
-    def _set_pool(self, pool: HeightField | None, config: PoolConfig | None) -> None:
-        """(pool lock held) A new pool at rest; the bodies on the old one are gone."""
-        self._pool, self._pool_config = pool, config
-        self._pool_clock.restart()
-        self._pool_bodies = None if pool is None else BodySystem(pool)
-        for body_id in [i for i, (surface, _) in self._body_surface.items() if surface == POOL]:
-            del self._body_surface[body_id]
 
     def step(self, now: float) -> OceanSnapshot:
         """The snapshot to publish at clock time ``now`` (the paused time while paused). The procedural ocean may
         be stepped to any time, also ahead of the clock."""
-        t = validate_time(now if self._paused_at is None else self._paused_at)
+        now = validate_time(now)
         with self._step_lock:
+            paused_at = self._paused_at
+            t = now if paused_at is None else paused_at
             if self._latest is not None and self._latest.t == t:
                 return self._latest
+            parts = self._parts
             start = time.perf_counter()
-            if self._ocean_bodies is not None and t > self._ocean_bodies_origin + self._ocean_bodies.t:
-                self._ocean_bodies.advance_to(t - self._ocean_bodies_origin)
-                if self._ripples is not None:
-                    couple_bodies(self._ripples, self._ocean_bodies, self._ocean)
-            grid = self._ocean.grid(t)
-            height = self._ocean.height_map(t)
-            if self._ripples is not None:
-                self._ripples.advance(t, running=self._paused_at is None)
-                grid = self._ripples.add_to_grid(grid)
-                height = self._ripples.add_to_height_map(height)
+            bodies = self._ocean_bodies
+            if bodies is not None and t > self._ocean_bodies_origin + bodies.t:
+                bodies.advance_to(t - self._ocean_bodies_origin)
+                if parts.ripples is not None:
+                    couple_bodies(parts.ripples, bodies, parts.ocean)
+            grid = parts.ocean.grid(t)
+            height = parts.ocean.height_map(t)
+            if parts.ripples is not None:
+                parts.ripples.advance(t, running=paused_at is None)
+                grid = parts.ripples.add_to_grid(grid)
+                height = parts.ripples.add_to_height_map(height)
             height.flags.writeable = False
             self._latest = OceanSnapshot(t=t, grid=grid, height_map=height,
                                          compute_ms=1e3 * (time.perf_counter() - start))
@@ -312,15 +352,41 @@ class World:
         """Advance the pool to clock time ``now`` (not while paused, never backwards) and return its state."""
         now = validate_time(now)
         with self._pool_lock:
-            if self._pool is None:
+            parts = self._parts
+            if parts.pool is None:
                 return None
             start = time.perf_counter()
-            target = self._pool_clock.target(now)
-            if self._paused_at is None and target > self._pool.t:
-                self._pool_bodies.advance_to(target)   # water and bodies together
-            grid = self._pool.grid(self._pool.t)
-            return PoolSnapshot(t=self._pool_clock.clock_time(self._pool.t), grid=grid, height_map=grid.z,
+            target = parts.pool_clock.target(now)
+            if self._paused_at is None and target > parts.pool.t:
+                parts.pool_bodies.advance_to(target)   # water and bodies together
+            grid = parts.pool.grid(parts.pool.t)
+            return PoolSnapshot(t=parts.pool_clock.clock_time(parts.pool.t), grid=grid, height_map=grid.z,
                                 compute_ms=1e3 * (time.perf_counter() - start))
+
+    def step_sph(self, now: float, max_wall_s: float | None = None) -> ParticleSnapshot | None:
+        """Advance the particle fluid towards clock time ``now``, spending at most ``max_wall_s`` of wall time
+        (it then lags, and says so in ``behind_s``); the first step after a (re)start shows simulated time 0."""
+        now = validate_time(now)
+        with self._sph_lock:
+            parts = self._parts
+            fluid = parts.sph
+            if fluid is None:
+                return None
+            start = time.perf_counter()
+            target = parts.sph_clock.target(now)
+            if self._paused_at is None and target > fluid.t:
+                fluid.advance_to(target, max_wall_s=max_wall_s)
+            return ParticleSnapshot(
+                t=parts.sph_clock.clock_time(fluid.t), positions=fluid.positions.astype(np.float32),
+                velocities=fluid.velocities.astype(np.float32), density=fluid.density.astype(np.float32),
+                pressure=fluid.pressure.astype(np.float32), density_error=fluid.density_error(),
+                behind_s=float(fluid.behind_s), failed=fluid.failed,
+                compute_ms=1e3 * (time.perf_counter() - start))
+
+    @staticmethod
+    def _ocean_surface_for_bodies(parts: _Parts):
+        """What bodies on the ocean float on: the ocean, with its ripples when there are any."""
+        return parts.ocean if parts.ripples is None else RippledOcean(parts.ocean, parts.ripples)
 
     # --- floating bodies ------------------------------------------------------------------------------
 
@@ -331,69 +397,91 @@ class World:
         size = [float(v) for v in size]
         if shape == "sphere":
             size = size[:1]
-        if surface == POOL and self._pool is not None:
-            with self._pool_lock:
-                local = self._pool_bodies.spawn(shape, size, density, position, velocity, name)
-        elif surface == OCEAN:
-            with self._step_lock:
-                if self._ocean_bodies is None:
-                    self._ocean_bodies_origin = validate_time(now)
-                    # 20 Hz body steps: each samples the ocean at a new time (one FFT of its sampling grid);
-                    # bodies sub-step themselves where their heave period needs it.
-                    self._ocean_bodies = BodySystem(self._ocean_surface_for_bodies(), time_step=OCEAN_BODY_STEP,
-                                                    surface_time_origin=self._ocean_bodies_origin)
-                local = self._ocean_bodies.spawn(shape, size, density, position, velocity, name)
-        else:
-            raise ValueError(f"unknown surface {surface!r}; known surfaces: {', '.join(self.surfaces)}")
-        body_id = self._next_body_id
-        self._next_body_id += 1
-        self._body_surface[body_id] = (surface, local)
-        return body_id
+        with self._lock:
+            if surface == POOL:
+                with self._pool_lock:
+                    if self._parts.pool_bodies is None:
+                        raise ValueError(f"there is no pool (pool.enabled); known surfaces: "
+                                         f"{', '.join(self.surfaces)}")
+                    local = self._parts.pool_bodies.spawn(shape, size, density, position, velocity, name)
+            elif surface == OCEAN:
+                now = validate_time(now)
+                with self._step_lock:
+                    bodies = self._ocean_bodies
+                    if bodies is None:
+                        # 20 Hz body steps: each samples the ocean at a new time (one FFT of its sampling grid);
+                        # bodies sub-step themselves where their heave period needs it.
+                        bodies = BodySystem(self._ocean_surface_for_bodies(self._parts), time_step=OCEAN_BODY_STEP,
+                                            surface_time_origin=now)
+                    local = bodies.spawn(shape, size, density, position, velocity, name)
+                    if self._ocean_bodies is None:   # only once the first body is accepted
+                        self._ocean_bodies, self._ocean_bodies_origin = bodies, now
+            else:
+                raise ValueError(f"unknown surface {surface!r}; known surfaces: {', '.join(self.surfaces)}")
+            body_id = self._next_body_id
+            self._next_body_id += 1
+            self._body_surface[body_id] = (surface, local)
+            return body_id
 
     def remove_body(self, body_id: int) -> str:
-        if body_id not in self._body_surface:
-            raise ValueError(f"no body with id {body_id}")
-        surface, local = self._body_surface.pop(body_id)
-        if surface == POOL:
-            with self._pool_lock:
-                self._pool_bodies.remove(local)
-        else:
-            with self._step_lock:
-                self._ocean_bodies.remove(local)
-        return f"body {body_id} removed from the {surface}"
+        with self._lock:
+            if body_id not in self._body_surface:
+                raise ValueError(f"no body with id {body_id}")
+            surface, local = self._body_surface[body_id]
+            if surface == POOL:
+                with self._pool_lock:
+                    self._parts.pool_bodies.remove(local)
+            else:
+                with self._step_lock:
+                    self._ocean_bodies.remove(local)
+            del self._body_surface[body_id]
+            return f"body {body_id} removed from the {surface}"
 
     def bodies(self) -> list[tuple[int, str, RigidBody]]:
-        """(id, surface, body) of every body, ascending id (the bodies are live objects: read, do not keep)."""
-        systems = {POOL: self._pool_bodies, OCEAN: self._ocean_bodies}
-        out = []
-        for body_id, (surface, local) in sorted(self._body_surface.items()):
-            system = systems[surface]
-            body = None if system is None else system.bodies.get(local)
-            if body is not None:
-                out.append((body_id, surface, body))
-        return out
+        """(id, surface, body) of every body, ascending id; the bodies are copies taken at one instant."""
+        with self._lock, self._step_lock, self._pool_lock:
+            systems = {POOL: self._parts.pool_bodies, OCEAN: self._ocean_bodies}
+            out = []
+            for body_id, (surface, local) in sorted(self._body_surface.items()):
+                system = systems[surface]
+                body = None if system is None else system.bodies.get(local)
+                if body is not None:
+                    out.append((body_id, surface, replace(body, size=body.size.copy(),
+                                                          position=body.position.copy(),
+                                                          velocity=body.velocity.copy())))
+            return out
 
     # --- queries and interaction ----------------------------------------------------------------------
 
-    def sample(self, surface: str, x, y, t: float) -> SurfaceSample:
-        """Height, normal, velocity of ``surface`` above (x, y) at time t. Raises ValueError with the reason."""
+    def sample(self, surface: str, x, y, t: float | None, now: float | None = None) -> tuple[SurfaceSample, float]:
+        """Height, normal, velocity of ``surface`` above (x, y), and the time they are for. ``t`` None means the
+        current state: the pool's (and the ocean's ripples') latest simulated state, else the ocean at ``now``.
+        An explicit t is any time for the procedural ocean (with its ripples within POOL_SAMPLE_WINDOW of their
+        state) and must lie within POOL_SAMPLE_WINDOW of the pool's state. Raises ValueError with the reason."""
         x, y = validate_points(x, y)
-        t = validate_time(t)
+        if t is not None:
+            t = validate_time(t)
         if surface == OCEAN:
             with self._query_lock:
-                sample = self._query_ocean.sample(x, y, t)
-                ripples = self._ripples
-            state_t = None if ripples is None else ripples.state_time()
+                parts = self._parts   # the query model and its ripples, read under the query lock
+                ripples = parts.ripples
+                state_t = None if ripples is None else ripples.state_time()
+                if t is None:
+                    t = state_t if state_t is not None else validate_time(now)
+                sample = parts.query_ocean.sample(x, y, t)
             if state_t is not None and abs(t - state_t) <= POOL_SAMPLE_WINDOW:
                 sample = ripples.add_to_sample(sample, x, y)
-            return sample
-        if surface == POOL and self._pool is not None:
+            return sample, t
+        if surface == POOL:
             with self._pool_lock:
-                state_t = self._pool_clock.clock_time(self._pool.t)
-                if abs(t - state_t) > POOL_SAMPLE_WINDOW:
-                    raise ValueError(f"the pool is simulated: only its current state (t = {state_t:.3f} s) can be "
-                                     f"sampled, not t = {t:.3f} s (use a zero stamp for now)")
-                return self._pool.sample(x, y, self._pool.t)
+                parts = self._parts
+                if parts.pool is not None:
+                    state_t = parts.pool_clock.clock_time(parts.pool.t)
+                    if t is not None and abs(t - state_t) > POOL_SAMPLE_WINDOW:
+                        raise ValueError(f"the pool is simulated: only its current state (t = {state_t:.3f} s) can "
+                                         f"be sampled, not t = {t:.3f} s (leave the stamp zero for its current "
+                                         f"state)")
+                    return parts.pool.sample(x, y, parts.pool.t), state_t
         raise ValueError(f"unknown surface {surface!r}; known surfaces: {', '.join(self.surfaces)}")
 
     def disturb(self, target: str, x: float, y: float, radius: float, strength: float) -> str:
@@ -403,19 +491,23 @@ class World:
                 raise ValueError(f"{name} must be finite, got {value}")
         if radius <= 0.0:
             raise ValueError(f"radius must be > 0 m, got {radius}")
-        if target == OCEAN and self._ripples is not None:
-            self._ripples.disturb(x, y, radius, strength)
-            return f"ripples on the ocean at ({x:g}, {y:g}), radius {radius:g} m, strength {strength:g} m"
         if target == OCEAN:
-            raise ValueError("the ocean is procedural (a function of time) and cannot be disturbed without its "
-                             "ripple layer (ocean.ripples.enabled)")
-        if target == POOL and self._pool is not None:
+            with self._step_lock:
+                ripples = self._parts.ripples
+                if ripples is None:
+                    raise ValueError("the ocean is procedural (a function of time) and cannot be disturbed without "
+                                     "its ripple layer (ocean.ripples.enabled)")
+                ripples.disturb(x, y, radius, strength)
+                self._latest = None
+            return f"ripples on the ocean at ({x:g}, {y:g}), radius {radius:g} m, strength {strength:g} m"
+        if target == POOL:
             with self._pool_lock:
-                self._pool.disturb(x, y, radius, strength)
-            return f"pool disturbed at ({x:g}, {y:g}), radius {radius:g} m, strength {strength:g} m"
-        if target == SPH and self._sph is not None:
+                if self._parts.pool is not None:
+                    self._parts.pool.disturb(x, y, radius, strength)
+                    return f"pool disturbed at ({x:g}, {y:g}), radius {radius:g} m, strength {strength:g} m"
+        if target == SPH:
             with self._sph_lock:
-                count = self._sph.disturb(x, y, radius, strength)
-            return f"{count} particles pushed radially at {strength:g} m/s around ({x:g}, {y:g})"
+                if self._parts.sph is not None:
+                    count = self._parts.sph.disturb(x, y, radius, strength)
+                    return f"{count} particles pushed radially at {strength:g} m/s around ({x:g}, {y:g})"
         raise ValueError(f"unknown target {target!r}; known targets: {', '.join(self.targets)}")
-

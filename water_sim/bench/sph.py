@@ -17,6 +17,7 @@ import time
 
 from water_sim.bench import BenchResult, median_ms
 from water_sim.particles import ParticleFluid, SPHConfig
+from water_sim.particles.pbf import PBFSettings
 
 SPH_SIZES = (5_000, 20_000, 50_000, 100_000)
 SPACING = 0.005
@@ -75,14 +76,14 @@ def _frames(fluid: ParticleFluid, repeats):
 
 
 def _realtime_row(substeps: int, repeats):
-    fluid = _dam_break(REALTIME_N, "pbf", pbf_substeps=substeps)
+    fluid = _dam_break(REALTIME_N, "pbf", solver_settings=PBFSettings(substeps=substeps))
     wall, frames, worst_mean, worst_max, avg = _frames(fluid, repeats)
     factor = frames / 60.0 / wall
     return BenchResult(f"sph_pbf_realtime_s{substeps}", fluid.n_particles, 1e3 * wall / frames, None, frames,
                        f"[real-time factor {factor:.2f}x (ms per 1/60 s frame), density error mean/max over "
                        f"frames {100 * worst_mean:.2f}% / {100 * worst_max:.1f}%, final mean "
                        f"{100 * fluid.density_error()[0]:.2f}%; {substeps} substeps x "
-                       f"{fluid.config.pbf_iterations} iterations; 2D dam break]",
+                       f"{fluid.config.solver_settings.iterations} iterations; 2D dam break]",
                        {"real_time_factor": factor, "density_error_mean": worst_mean, "density_error_max": worst_max,
                         "density_error_mean_avg": avg})
 

@@ -1,5 +1,5 @@
 """Caustics: sunlight irradiance on a horizontal receiver plane under the water surface, relative to flat water,
-by photon splatting (shared/references/physics.md, "Caustics").
+by photon splatting (docs/references.md, section Caustics).
 
 Each surface vertex carries the flux of its share of the horizontal area of the flat-water (undisplaced) grid,
 E0 |s_z| A_cell (times the Fresnel transmittance T(cos i) from air into water, optional, and an optional per-vertex

@@ -69,10 +69,12 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass
 
 import numba as nb
 import numpy as np
 
+from water_sim.config.schema import check_settings, setting
 from water_sim.constants import GRAVITY, WATER_DENSITY
 from water_sim.particles.boundaries import boundary_kernel_sum
 from water_sim.particles.kernels import JIT, constants, pick, spiky, spiky_grad_over_r, spiky_np
@@ -312,8 +314,31 @@ def boundary_volumes(boundary, grid, h: float, dim: int) -> np.ndarray:
     return (1.0 / sums).astype(np.float32)
 
 
+@dataclass(frozen=True)
+class DFSPHSettings:
+    max_error: float = setting(0.001, "Density solver: mean compression target (fraction of rho0)", low=1e-5,
+                               high=0.05)
+    max_div_error: float = setting(0.001, "Divergence solver: mean dt div(v) target", low=1e-5, high=0.05)
+    max_iterations: int = setting(100, "Iterations per solver and step at most", low=1, high=1000)
+    viscosity: float = setting(1e-4, "Kinematic viscosity nu of fluid and walls", unit="m^2/s", low=0.0, high=0.1)
+    xsph: float = setting(0.02, "XSPH velocity smoothing c per step", low=0.0, high=0.5)
+    max_dt: float = setting(0.005, "Step cap (the step is CFL-adaptive below it)", unit="s", low=1e-5, high=0.05)
+    cfl: float = setting(0.4, "CFL number: dt = cfl spacing / max speed", low=0.05, high=1.0)
+
+    def __post_init__(self):
+        check_settings(self)
+
+
 class DFSPH(ParticleSolver):
     name = "dfsph"
+    Settings = DFSPHSettings
+
+    @classmethod
+    def from_scene(cls, geometry, config) -> "DFSPH":
+        s = config.solver_settings
+        return cls(geometry.fluid, geometry.boundary, config.dimensions, config.particle_spacing, geometry.domain_hi,
+                   max_error=s.max_error, max_div_error=s.max_div_error, max_iterations=s.max_iterations,
+                   cfl=s.cfl, max_dt=s.max_dt, viscosity=s.viscosity, xsph=s.xsph, gravity=config.gravity)
 
     def __init__(self, fluid_points, boundary_points, dim, spacing, domain_hi, max_error: float = 0.001,
                  max_div_error: float = 0.001, max_iterations: int = 100, cfl: float = 0.4,

@@ -20,6 +20,7 @@ import time
 import numpy as np
 
 from water_sim.particles.scenes import SPHConfig, build_scene
+from water_sim.particles.solvers import SOLVERS
 
 MAX_SPEED = 50.0
 MAX_STEPS_PER_CALL = 200_000
@@ -36,27 +37,9 @@ class ParticleFluid:
     # --- construction --------------------------------------------------------------------------------
 
     def _make_solver(self):
-        cfg = self.config
-        geo = build_scene(cfg)
-        self._geometry = geo
-        args = (geo.fluid, geo.boundary, cfg.dimensions, cfg.particle_spacing, geo.domain_hi)
-        if cfg.solver == "wcsph":
-            from water_sim.particles.wcsph import WCSPH, hydrostatic_precompression
-            if cfg.scene in ("tank", "drop"):
-                c = 10.0 * cfg.v_max_expected()
-                hydrostatic_precompression(geo.fluid, cfg.column_height, c, cfg.gravity)
-            return WCSPH(*args, v_max_expected=cfg.v_max_expected(), alpha=cfg.viscosity, gravity=cfg.gravity)
-        if cfg.solver == "pbf":
-            from water_sim.particles.pbf import PBF
-            return PBF(*args, dt=cfg.frame_dt / cfg.pbf_substeps, iterations=cfg.pbf_iterations, xsph=cfg.xsph,
-                       gravity=cfg.gravity)
-        if cfg.solver == "dfsph":
-            from water_sim.particles.dfsph import DFSPH
-            return DFSPH(*args, max_error=cfg.dfsph_max_error, max_div_error=cfg.dfsph_max_div_error,
-                         max_iterations=cfg.dfsph_max_iterations, cfl=cfg.cfl, max_dt=cfg.dfsph_max_dt,
-                         viscosity=cfg.dfsph_viscosity, xsph=cfg.dfsph_xsph, gravity=cfg.gravity)
-        from water_sim.particles.lennard_jones import LennardJones
-        return LennardJones(*args, depth=cfg.column_height, alpha=cfg.viscosity, gravity=cfg.gravity)
+        geometry = build_scene(self.config)
+        self._geometry = geometry
+        return SOLVERS[self.config.solver].from_scene(geometry, self.config)
 
     def reset(self) -> None:
         """Back to the scene's initial state at t = 0."""

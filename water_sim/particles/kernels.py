@@ -1,5 +1,5 @@
 """SPH smoothing kernels of Mueller, Charypar & Gross 2003 ("Particle-Based Fluid Simulation for Interactive
-Applications", SCA 2003), support radius h, for 2 and 3 dimensions (shared/references/physics.md).
+Applications", SCA 2003), support radius h, for 2 and 3 dimensions (docs/references.md, section SPH kernels).
 
 3D (the paper):  poly6 315/(64 pi h^9) (h^2 - r^2)^3;  spiky 15/(pi h^6) (h - r)^3, gradient
                  -45/(pi h^6) (h - r)^2 r_hat;  viscosity 15/(2 pi h^3) (-r^3/(2h^3) + r^2/h^2 + h/(2r) - 1),
@@ -23,7 +23,8 @@ import numba as nb
 import numpy as np
 
 JIT = dict(cache=True, fastmath=True, error_model="numpy", nogil=True)
-"""numba options of every particle kernel (performance.md: error_model='numpy' lets divisions vectorise)."""
+"""numba options of every particle kernel (docs/performance.md, section numba traps: error_model='numpy' lets
+divisions vectorise)."""
 PARALLEL_FROM = 2000
 """Below this many particles the serial build of a kernel runs: a parallel region costs ~70-140 us here (measured:
 a 1200-particle WCSPH step took 1.09 ms with all five kernels parallel)."""

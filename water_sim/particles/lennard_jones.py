@@ -21,10 +21,12 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass
 
 import numba as nb
 import numpy as np
 
+from water_sim.config.schema import check_settings, setting
 from water_sim.constants import GRAVITY, WATER_DENSITY
 from water_sim.particles.kernels import JIT, pick
 from water_sim.particles.neighbours import pair
@@ -74,8 +76,22 @@ def _lj_forces(x, v, cnt, tab, bx, bcnt, btab, r0, k, zeta, gx, gy, gz, a):
         a[2, i] = az + gz
 
 
+@dataclass(frozen=True)
+class LennardJonesSettings:
+    viscosity: float = setting(0.08, "Artificial viscosity alpha", low=0.0, high=1.0)
+
+    def __post_init__(self):
+        check_settings(self)
+
+
 class LennardJones(ParticleSolver):
     name = "lennard_jones"
+    Settings = LennardJonesSettings
+
+    @classmethod
+    def from_scene(cls, geometry, config) -> "LennardJones":
+        return cls(geometry.fluid, geometry.boundary, config.dimensions, config.particle_spacing, geometry.domain_hi,
+                   depth=config.column_height, alpha=config.solver_settings.viscosity, gravity=config.gravity)
 
     def __init__(self, fluid_points, boundary_points, dim, spacing, domain_hi, depth: float, alpha: float = 0.08,
                  rho0: float = WATER_DENSITY, gravity: float = GRAVITY):

@@ -24,10 +24,12 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass
 
 import numba as nb
 import numpy as np
 
+from water_sim.config.schema import check_settings, setting
 from water_sim.constants import GRAVITY, WATER_DENSITY
 from water_sim.particles.kernels import JIT, pick, poly6, spiky_grad_over_r
 from water_sim.particles.neighbours import TABLE_CAP, neighbour_tables
@@ -171,8 +173,26 @@ def _finish(x, v, xp, vn, rho, cnt, tab, h, c_poly6, mass, c_xsph, inv_dt):
             x[r, i] = xp[r, i]
 
 
+@dataclass(frozen=True)
+class PBFSettings:
+    iterations: int = setting(3, "Constraint iterations per substep", low=1, high=100)
+    substeps: int = setting(8, "Substeps per frame (step = frame_dt / substeps)", low=1, high=100)
+    frame_dt: float = setting(1.0 / 60.0, "Frame time (s)", unit="s", low=1e-4, high=0.1)
+    xsph: float = setting(0.02, "XSPH viscosity c", low=0.0, high=0.5)
+
+    def __post_init__(self):
+        check_settings(self)
+
+
 class PBF(ParticleSolver):
     name = "pbf"
+    Settings = PBFSettings
+
+    @classmethod
+    def from_scene(cls, geometry, config) -> "PBF":
+        s = config.solver_settings
+        return cls(geometry.fluid, geometry.boundary, config.dimensions, config.particle_spacing, geometry.domain_hi,
+                   dt=s.frame_dt / s.substeps, iterations=s.iterations, xsph=s.xsph, gravity=config.gravity)
 
     def __init__(self, fluid_points, boundary_points, dim, spacing, domain_hi, dt: float = 1.0 / 180.0,
                  iterations: int = 4, xsph: float = 0.02, rho0: float = WATER_DENSITY, gravity: float = GRAVITY):

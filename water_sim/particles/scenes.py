@@ -16,78 +16,58 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from water_sim.config.schema import check_settings, per_choice, setting
 from water_sim.constants import GRAVITY
 from water_sim.particles.boundaries import box_obstacle, tank_walls
+from water_sim.particles.solvers import SOLVERS
 
 SCENES = ("dam_break", "tank", "drop")
-SOLVERS = ("wcsph", "pbf", "dfsph", "lennard_jones")
 MAX_PARTICLES = 250_000
 """Default cap on fluid particles (config.max_particles may lower or raise it up to HARD_MAX_PARTICLES)."""
 HARD_MAX_PARTICLES = 2_000_000
-
-
-def _finite_positive(name, value):
-    value = float(value)
-    if not (math.isfinite(value) and value > 0.0):
-        raise ValueError(f"{name} must be finite and > 0, got {value}")
-    return value
+TANK_LIMIT = 1000.0
+"""m: the largest tank side (and obstacle size) accepted."""
 
 
 @dataclass(frozen=True)
 class SPHConfig:
-    scene: str = "dam_break"
-    solver: str = "wcsph"
-    dimensions: int = 2
-    particle_spacing: float = 0.0125     # m
-    column_width: float = 0.25           # m (dam break a; drop diameter)
-    column_height: float = 0.5           # m (dam break column; tank / drop water depth)
-    tank_length: float = 1.0             # m, along x
-    tank_height: float = 0.6             # m, along z
-    tank_width: float = 0.25             # m, along y (3D only)
-    origin: tuple = (0.0, 0.0, 0.0)      # the tank's minimum corner (x, y, z), world coordinates
-    obstacles: tuple = ()                # ((x0, y0, z0), (x1, y1, z1)) world boxes; y ignored in 2D
-    drop_height: float | None = None     # drop scene: centre height above the floor (default: depth + diameter)
-    viscosity: float = 0.08              # WCSPH/LJ artificial viscosity alpha
-    pbf_iterations: int = 3
-    pbf_substeps: int = 8
-    frame_dt: float = 1.0 / 60.0         # PBF step = frame_dt / pbf_substeps
-    xsph: float = 0.02                   # PBF XSPH viscosity c
-    dfsph_max_error: float = 0.001       # DFSPH density solver: mean compression target (fraction of rho0)
-    dfsph_max_div_error: float = 0.001   # DFSPH divergence solver: mean dt * div(v) target
-    dfsph_max_iterations: int = 100      # per solver and step
-    dfsph_viscosity: float = 1e-4        # DFSPH kinematic viscosity nu (m^2/s), fluid and walls
-    dfsph_xsph: float = 0.02             # DFSPH XSPH velocity smoothing c per step
-    dfsph_max_dt: float = 0.005          # s, DFSPH step cap (the step is CFL-adaptive below it)
-    cfl: float = 0.4                     # DFSPH step dt = cfl spacing / max speed
-    max_particles: int = MAX_PARTICLES
-    gravity: float = GRAVITY
+    scene: str = setting("dam_break", "Particle scene", choices=SCENES)
+    solver: str = setting("wcsph", "Particle solver", choices=SOLVERS)
+    dimensions: int = setting(2, "2 (the x-z plane) or 3", low=2, high=3)
+    particle_spacing: float = setting(0.0125, "Initial particle spacing", unit="m", low=0.001, high=1.0)
+    column_width: float = setting(0.25, "Dam-break column width a / drop diameter", unit="m", low=0.001, high=100.0)
+    column_height: float = setting(0.5, "Dam-break column height / tank water depth", unit="m", low=0.001,
+                                   high=100.0)
+    tank_length: float = setting(1.0, "Tank length along x", unit="m", low=0.01, high=TANK_LIMIT)
+    tank_height: float = setting(0.6, "Tank height along z", unit="m", low=0.01, high=TANK_LIMIT)
+    tank_width: float = setting(0.25, "Tank width along y (3D)", unit="m", low=0.01, high=TANK_LIMIT)
+    origin: tuple = setting((0.0, 0.0, 0.0), "The tank's minimum corner in the world frame", unit="m", low=-1e6,
+                            high=1e6, components=("x", "y", "z"))
+    obstacle_x: float = setting(0.0, "Box obstacle on the tank floor: its near face from the tank's x = 0 wall",
+                                unit="m", low=0.0, high=TANK_LIMIT)
+    obstacle_width: float = setting(0.0, "Box obstacle length along x; 0 = no obstacle", unit="m", low=0.0,
+                                    high=TANK_LIMIT)
+    obstacle_height: float = setting(0.0, "Box obstacle height", unit="m", low=0.0, high=TANK_LIMIT)
+    obstacle_y: float = setting(0.0, "Box obstacle (3D): its near face from the tank's y = 0 wall", unit="m",
+                                low=0.0, high=TANK_LIMIT)
+    obstacle_depth: float = setting(0.0, "Box obstacle (3D) extent along y; 0 = the tank's whole width", unit="m",
+                                    low=0.0, high=TANK_LIMIT)
+    drop_height: float | None = setting(None, "drop scene: centre height of the drop above the floor",
+                                        unit="m", low=0.001, high=TANK_LIMIT, off=0.0)
+    max_particles: int = setting(MAX_PARTICLES, "Cap on fluid particles (a larger scene is refused)", low=1,
+                                 high=HARD_MAX_PARTICLES)
+    gravity: float = setting(GRAVITY, "Gravitational acceleration", unit="m/s^2", low=0.0, high=100.0)
+    solver_settings: object = per_choice("solver", SOLVERS)
 
     def __post_init__(self):
-        if self.scene not in SCENES:
-            raise ValueError(f"scene must be one of {SCENES}, got {self.scene!r}")
-        if self.solver not in SOLVERS:
-            raise ValueError(f"solver must be one of {SOLVERS}, got {self.solver!r}")
-        if self.dimensions not in (2, 3):
-            raise ValueError(f"dimensions must be 2 or 3, got {self.dimensions!r}")
-        dx = _finite_positive("particle_spacing", self.particle_spacing)
-        for name in ("column_width", "column_height", "tank_length", "tank_height", "tank_width", "frame_dt"):
-            _finite_positive(name, getattr(self, name))
-        if len(self.origin) != 3 or not all(math.isfinite(float(c)) for c in self.origin):
-            raise ValueError(f"origin must be 3 finite numbers (x, y, z), got {self.origin!r}")
-        if not (math.isfinite(self.gravity) and 0.0 <= self.gravity <= 100.0):
-            raise ValueError(f"gravity must be in [0, 100] m/s^2, got {self.gravity}")
-        if not (0.0 <= self.viscosity <= 1.0) or not (0.0 <= self.xsph <= 0.5):
-            raise ValueError("viscosity must be in [0, 1] and xsph in [0, 0.5]")
-        if not (1 <= int(self.pbf_iterations) <= 100 and 1 <= int(self.pbf_substeps) <= 100):
-            raise ValueError("pbf_iterations and pbf_substeps must be in [1, 100]")
-        for name, lo, hi in (("dfsph_max_error", 1e-5, 0.05), ("dfsph_max_div_error", 1e-5, 0.05),
-                             ("dfsph_viscosity", 0.0, 0.1), ("dfsph_max_dt", 1e-5, 0.05), ("cfl", 0.05, 1.0),
-                             ("dfsph_xsph", 0.0, 0.5)):
-            val = float(getattr(self, name))
-            if not (math.isfinite(val) and lo <= val <= hi):
-                raise ValueError(f"{name} must be in [{lo}, {hi}], got {val}")
-        if not 1 <= int(self.dfsph_max_iterations) <= 1000:
-            raise ValueError("dfsph_max_iterations must be in [1, 1000]")
+        check_settings(self)
+        settings_type = SOLVERS[self.solver].Settings
+        if self.solver_settings is None:
+            object.__setattr__(self, "solver_settings", settings_type())
+        elif not isinstance(self.solver_settings, settings_type):
+            raise ValueError(f"solver_settings of {self.solver} must be a {settings_type.__name__}, got "
+                             f"{type(self.solver_settings).__name__}")
+        dx = self.particle_spacing
         dims = [self.tank_length, self.tank_height] + ([self.tank_width] if self.dimensions == 3 else [])
         if dx > min(dims) / 4.0:
             raise ValueError(f"particle_spacing {dx} m is too coarse for the tank (needs <= {min(dims) / 4} m)")
@@ -103,18 +83,29 @@ class SPHConfig:
                 raise ValueError("the drop must lie above the water and inside the tank")
             if self.column_width > min(dims[:1] + dims[2:]):
                 raise ValueError("the drop is wider than the tank")
-        for box in self.obstacles:
-            lo, hi = (np.asarray(c, np.float64) for c in box)
-            if lo.shape != (3,) or hi.shape != (3,) or not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))) \
-                    or np.any(hi[[0, 2]] - lo[[0, 2]] < 2 * dx):
-                raise ValueError(f"obstacle {box!r} must be ((x0, y0, z0), (x1, y1, z1)) with x1 - x0, z1 - z0 >= "
-                                 f"2 spacings")
-        if not (1 <= int(self.max_particles) <= HARD_MAX_PARTICLES):
-            raise ValueError(f"max_particles must be in [1, {HARD_MAX_PARTICLES}]")
+        if self.obstacle_width > 0.0:
+            if self.obstacle_width < 2 * dx or self.obstacle_height < 2 * dx:
+                raise ValueError(f"the obstacle must be at least 2 spacings ({2 * dx} m) long and high")
+            if self.obstacle_x + self.obstacle_width > self.tank_length or self.obstacle_height > self.tank_height:
+                raise ValueError("the obstacle must lie inside the tank")
+            if self.dimensions == 3 and self.obstacle_y + self._obstacle_y_extent() > self.tank_width:
+                raise ValueError("the obstacle must lie inside the tank's width")
         n = self.estimated_particles()
         if n > self.max_particles:
             raise ValueError(f"the scene needs ~{n} particles > max_particles {self.max_particles}; use a coarser "
                              f"particle_spacing")
+
+    def _obstacle_y_extent(self) -> float:
+        return self.obstacle_depth if self.obstacle_depth > 0.0 else self.tank_width - self.obstacle_y
+
+    @property
+    def obstacles(self) -> tuple:
+        """The obstacle boxes ((x0, y0, z0), (x1, y1, z1)) in world coordinates (y ignored in 2D)."""
+        if self.obstacle_width <= 0.0 or self.obstacle_height <= 0.0:
+            return ()
+        ox, oy, oz = (float(c) for c in self.origin)
+        x0, y0 = ox + self.obstacle_x, oy + self.obstacle_y
+        return (((x0, y0, oz), (x0 + self.obstacle_width, y0 + self._obstacle_y_extent(), oz + self.obstacle_height)),)
 
     def drop_centre_height(self) -> float:
         return self.drop_height if self.drop_height is not None else self.column_height + self.column_width

@@ -27,9 +27,12 @@ from __future__ import annotations
 import math
 import time
 
+from dataclasses import dataclass
+
 import numba as nb
 import numpy as np
 
+from water_sim.config.schema import check_settings, setting
 from water_sim.constants import GRAVITY, WATER_DENSITY
 from water_sim.particles.boundaries import make_boundary
 from water_sim.particles.kernels import JIT, PARALLEL_FROM, constants, pick, poly6, spiky_grad_over_r
@@ -288,8 +291,28 @@ def _integrate(x, v, a, dt):
             x[r, i] += dt * vi
 
 
+@dataclass(frozen=True)
+class WCSPHSettings:
+    viscosity: float = setting(0.08, "Monaghan artificial viscosity alpha", low=0.0, high=1.0)
+    sound_factor: float = setting(10.0, "Speed of sound as a multiple of the free-fall speed sqrt(2 g H) "
+                                  "(10: Mach 0.1, ~1% density error, Monaghan 1994)", low=2.0, high=100.0)
+
+    def __post_init__(self):
+        check_settings(self)
+
+
 class WCSPH(ParticleSolver):
     name = "wcsph"
+    Settings = WCSPHSettings
+
+    @classmethod
+    def from_scene(cls, geometry, config) -> "WCSPH":
+        s = config.solver_settings
+        v_max = config.v_max_expected()
+        if config.scene in ("tank", "drop"):
+            hydrostatic_precompression(geometry.fluid, config.column_height, s.sound_factor * v_max, config.gravity)
+        return cls(geometry.fluid, geometry.boundary, config.dimensions, config.particle_spacing, geometry.domain_hi,
+                   v_max_expected=v_max, alpha=s.viscosity, sound_factor=s.sound_factor, gravity=config.gravity)
 
     def __init__(self, fluid_points, boundary_points, dim, spacing, domain_hi, v_max_expected: float,
                  alpha: float = 0.08, sound_factor: float = 10.0, rho0: float = WATER_DENSITY,

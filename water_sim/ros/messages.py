@@ -1,6 +1,6 @@
 """numpy <-> ROS messages: height grids as sensor_msgs/Image 32FC1, surfaces as organised sensor_msgs/PointCloud2,
 grid geometry as nav_msgs/MapMetaData. Large arrays go in as bytes (``tobytes``): assigning arrays element-wise
-costs 25-130 ms per MB in rclpy (shared/references/ros2-from-pypi.md)."""
+costs 25-130 ms per MB in rclpy (docs/performance.md, section Large messages)."""
 from __future__ import annotations
 
 import array

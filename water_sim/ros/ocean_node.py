@@ -9,6 +9,7 @@ import functools
 import math
 import os
 import time
+import traceback
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -22,14 +23,15 @@ from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
+from rclpy.parameter import Parameter as RosParameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image, PointCloud2
 from std_srvs.srv import SetBool, Trigger
 from water_sim_interfaces.srv import Disturb, RemoveBody, SampleSurface, SpawnBody
 
+from water_sim.config import groups
 from water_sim.ros import messages
-from water_sim.ros.parameters import (SPECS, START_ONLY, ocean_config_from, pool_config_from, ripple_config_from,
-                                      scene_config_from, sph_config_from, world_from)
+from water_sim.ros.parameters import descriptor
 from water_sim.scene import SceneScript, default_script, scene_frame
 from water_sim.world import OceanSnapshot, PoolSnapshot
 
@@ -48,10 +50,14 @@ LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=R
 class OceanNode(Node):
     def __init__(self, **kwargs):
         super().__init__("ocean_node", **kwargs)
-        for spec in SPECS:
-            self.declare_parameter(spec.name, spec.default, spec.descriptor())
-        self._values = {spec.name: self.get_parameter(spec.name).value for spec in SPECS}
-        self._world = world_from(self._values)
+        started = time.perf_counter()
+        self._specs = groups.parameter_table()
+        self._normalise_overrides()
+        for p in self._specs.values():
+            self.declare_parameter(p.name, p.default, descriptor(p))
+        self._values = groups.check_values({name: self.get_parameter(name).value for name in self._specs})
+        self._world = groups.world_from(self._values)
+        self._pending = None   # the change validated by the on-set callback, applied by the post-set callback
         # Queries run in their own callback group (a second executor thread, the world's query model), so they do
         # not wait for the frame being made; everything else is mutually exclusive in the default group.
         queries = MutuallyExclusiveCallbackGroup()
@@ -62,30 +68,73 @@ class OceanNode(Node):
         self._pool_height_pub = self.create_publisher(Image, "pool/height", SURFACE_QOS)
         self._pool_surface_pub = self.create_publisher(PointCloud2, "pool/surface", SURFACE_QOS)
         self._pool_grid_info_pub = self.create_publisher(MapMetaData, "pool/grid_info", LATCHED_QOS)
-        self.create_service(SampleSurface, "sample_surface", self._on_sample_surface, callback_group=queries)
-        self.create_service(Disturb, "disturb", self._on_disturb)
-        self.create_service(Trigger, "reset", self._on_reset)
-        self.create_service(SetBool, "pause", self._on_pause)
-        self.create_service(SpawnBody, "spawn_body", self._on_spawn_body)
-        self.create_service(RemoveBody, "remove_body", self._on_remove_body)
+        self.create_service(SampleSurface, "sample_surface", self._guarded(self._on_sample_surface),
+                            callback_group=queries)
+        self.create_service(Disturb, "disturb", self._guarded(self._on_disturb, ok_field="accepted"))
+        self.create_service(Trigger, "reset", self._guarded(self._on_reset))
+        self.create_service(SetBool, "pause", self._guarded(self._on_pause))
+        self.create_service(SpawnBody, "spawn_body", self._guarded(self._on_spawn_body))
+        self.create_service(RemoveBody, "remove_body", self._guarded(self._on_remove_body))
         self._bodies_pub = self.create_publisher(PoseArray, "bodies", 10)
         self._particles_pub = self.create_publisher(PointCloud2, "sph/particles", SURFACE_QOS)
         self._particles_state = None
-        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.add_pre_set_parameters_callback(self._normalise_parameters)
+        self.add_on_set_parameters_callback(self._validate_parameters)
+        self.add_post_set_parameters_callback(self._apply_parameters)
         self._stats = _Stats()
-        self._ahead = None
-        self._world.step(self._now())   # first frame outside the timer: loads the numba kernels, plans FFTs
-        self._scene_config = scene_config_from(self._values)
-        self._script = SceneScript(default_script(self._world)) if self._values["scene.script"] else None
+        self._scene_config = groups.SCENE.build(self._values)
+        self._script = SceneScript(default_script(self._world)) if self._scene_config.script else None
         self._script_start = None
         self._rerun = self._open_rerun()
         self._next_log = -math.inf
         self._publish_grid_info()
+        # Before the timer starts: the first frame and every enabled model's first step (numba kernels load from
+        # their cache, FFTs are planned, the particle fluid's tables are allocated), so the first messages already
+        # come at the requested rate.
+        self._warm_up()
+        self._ahead = None
         self._timer = self.create_timer(1.0 / self._values["publish_rate"], self._on_timer)
         cfg = self._world.ocean_config
         self.get_logger().info(
-            f"ocean: {cfg.model}, {cfg.sea_state.spectrum}, {cfg.grid_size}^2 over {cfg.patch_size} m, "
-            f"publishing at {self._values['publish_rate']} Hz in frame '{self._values['frame_id']}'")
+            f"ocean: {cfg.model}, {cfg.sea_state.spectrum}, {cfg.grid_size}^2 over {cfg.patch_size} m; parts: "
+            f"{', '.join(self._world.targets)}; publishing at {self._values['publish_rate']} Hz in frame "
+            f"'{self._values['frame_id']}'; ready in {time.perf_counter() - started:.2f} s (first frame and first "
+            f"steps made before publishing)")
+
+    def _normalise_overrides(self) -> None:
+        """Start values from -p / --params-file in the declared type: YAML makes a bool of ``rerun.mode: off``
+        and an int of ``publish_rate: 30``, which ROS would refuse as the wrong type (and the node could not
+        start). rclpy keeps the overrides in ``_parameter_overrides`` until they are declared; bad values stop
+        the start with the reason (ValueError)."""
+        overrides = getattr(self, "_parameter_overrides", {})
+        for name, parameter in list(overrides.items()):
+            if name in self._specs:
+                value = self._specs[name].check(parameter.value)
+                if type(value) is not type(parameter.value):
+                    overrides[name] = RosParameter(name, value=value)
+
+    def _warm_up(self) -> None:
+        """Two frames and steps of every enabled part (with a test body on each surface) and a query of each,
+        then back to rest."""
+        now, period = self._now(), 1.0 / self._values["publish_rate"]
+        centres = {}
+        for surface, part in (("ocean", self._world.ocean), ("pool", self._world.pool)):
+            if part is not None:
+                (x0, y0), (sx, sy) = part.geometry.origin, part.geometry.size
+                centres[surface] = (x0 + 0.5 * sx, y0 + 0.5 * sy)
+                edge = min(1.0, 0.2 * min(sx, sy))
+                try:
+                    self._world.spawn_body(surface, "box", (edge, edge, edge), 500.0, (*centres[surface], 0.0),
+                                           (0.0, 0.0, 0.0), "warm-up", now)
+                except ValueError:   # a pool too small or too shallow for the test body: nothing to load
+                    pass
+        for t in (now, now + period):
+            self._world.step(t)
+            self._world.step_pool(t)
+            self._world.step_sph(t, max_wall_s=0.5 * period)
+        for surface, (x, y) in centres.items():
+            self._world.sample(surface, np.array([x]), np.array([y]), None, now=now)
+        self._world.reset()   # the simulated parts start at rest at the first tick, without the test bodies
 
     def _now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
@@ -223,19 +272,40 @@ class OceanNode(Node):
 
     # --- services -------------------------------------------------------------------------------------
 
+    def _guarded(self, callback, ok_field: str = "success"):
+        """A service callback whose unexpected exceptions become a refused response with the reason (and an
+        error in the log with the traceback): no request can kill the node."""
+        def guarded(request, response):
+            try:
+                return callback(request, response)
+            except ValueError as error:   # the documented refusals: the request is invalid here
+                self.get_logger().warning(f"{callback.__name__.removeprefix('_on_')} refused: {error}")
+                return self._refused(response, ok_field, str(error))
+            except Exception as error:   # noqa: BLE001 - anything else is a bug: report it, keep serving
+                self.get_logger().error(f"{callback.__name__.removeprefix('_on_')} failed: {error!r}\n"
+                                        f"{traceback.format_exc()}")
+                return self._refused(response, ok_field, f"internal error: {error!r}")
+        return guarded
+
+    @staticmethod
+    def _refused(response, ok_field: str, message: str):
+        setattr(response, ok_field, False)
+        response.message = message
+        if hasattr(response, "id"):
+            response.id = -1
+        return response
+
     def _on_sample_surface(self, request, response):
         x = np.frombuffer(request.x, dtype=np.float64)
         y = np.frombuffer(request.y, dtype=np.float64)
+        if max(x.size, y.size) > MAX_SERVICE_POINTS:
+            raise ValueError(f"too many points: {max(x.size, y.size)} > {MAX_SERVICE_POINTS}")
         stamp = messages.seconds_from_stamp(request.stamp)
-        t = self._now() if stamp == 0.0 else stamp
-        try:
-            if max(x.size, y.size) > MAX_SERVICE_POINTS:
-                raise ValueError(f"too many points: {max(x.size, y.size)} > {MAX_SERVICE_POINTS}")
-            sample = self._world.sample(request.surface, x, y, t)
-        except ValueError as error:
-            return self._refuse(response, "sample_surface", error)
+        # A zero stamp is "now": the current state of a simulated surface, the clock for the procedural ocean.
+        sample, t = self._world.sample(request.surface, x, y, None if stamp == 0.0 else stamp, now=self._now())
         response.success = True
         response.message = f"{x.size} points of '{request.surface}' at t = {t:.6f} s"
+        response.stamp = messages.stamp_from_seconds(t)
         response.z = messages.float64_array(sample.z)
         response.normal_x, response.normal_y, response.normal_z = (
             messages.float64_array(sample.normal[:, k]) for k in range(3))
@@ -246,36 +316,24 @@ class OceanNode(Node):
     def _on_spawn_body(self, request, response):
         position = (request.pose.position.x, request.pose.position.y, request.pose.position.z)
         velocity = (request.twist.linear.x, request.twist.linear.y, request.twist.linear.z)
-        try:
-            response.id = self._world.spawn_body(request.surface or "pool", request.shape, request.size,
-                                                 request.density, position, velocity, request.name, self._now())
-        except ValueError as error:
-            response.id = -1
-            return self._refuse(response, "spawn_body", error)
+        response.id = self._world.spawn_body(request.surface or "pool", request.shape, request.size,
+                                             request.density, position, velocity, request.name, self._now())
         response.success = True
         response.message = f"body {response.id} ({request.shape}) on the {request.surface or 'pool'}"
         self._ahead = None
         return response
 
     def _on_remove_body(self, request, response):
-        try:
-            response.message = self._world.remove_body(request.id)
-        except ValueError as error:
-            return self._refuse(response, "remove_body", error)
+        response.message = self._world.remove_body(request.id)
         response.success = True
         self._ahead = None
         return response
 
     def _on_disturb(self, request, response):
-        try:
-            response.message = self._world.disturb(request.target, request.x, request.y, request.radius,
-                                                   request.strength)
-            response.accepted = True
-            self._ahead = None   # the frame made ahead predates the disturbance
-        except ValueError as error:
-            response.accepted = False
-            response.message = str(error)
-            self.get_logger().warning(f"disturb refused: {error}")
+        response.message = self._world.disturb(request.target, request.x, request.y, request.radius,
+                                               request.strength)
+        response.accepted = True
+        self._ahead = None   # the frame made ahead predates the disturbance
         return response
 
     def _on_reset(self, request, response):
@@ -293,56 +351,61 @@ class OceanNode(Node):
         response.message = "paused" if request.data else "running"
         return response
 
-    def _refuse(self, response, service: str, error: Exception):
-        response.success = False
-        response.message = str(error)
-        self.get_logger().warning(f"{service} refused: {error}")
-        return response
+    # --- parameters (validate in the on-set callback, apply in the post-set callback) -----------------
 
-    # --- parameters -----------------------------------------------------------------------------------
-
-    def _on_set_parameters(self, parameters) -> SetParametersResult:
-        """Validate a change as a whole (the core's config objects say why not), then apply it; a refused change
-        leaves everything running as it was."""
-        candidate = dict(self._values)
+    def _normalise_parameters(self, parameters):
+        """Pre-set: values in their declared type where the meaning is unambiguous (an int for a double, the
+        boolean YAML makes of ``off``); anything else goes on to be refused with the reason."""
+        out = []
         for p in parameters:
-            if p.name in candidate:
-                candidate[p.name] = p.value
-        if candidate == self._values:
-            return SetParametersResult(successful=True)
-        fixed = sorted(k for k in candidate if k.startswith(START_ONLY) and candidate[k] != self._values[k])
-        if fixed:
-            reason = f"{', '.join(fixed)}: read at start only (restart the node to change)"
+            spec = self._specs.get(p.name)
+            if spec is not None:
+                try:
+                    value = spec.check(p.value)
+                except ValueError:
+                    value = p.value
+                if type(value) is not type(p.value):
+                    p = RosParameter(p.name, value=value)
+            out.append(p)
+        return out
+
+    def _validate_parameters(self, parameters) -> SetParametersResult:
+        """On-set: check the change as a whole and build every part it needs (nothing changes yet); a refused
+        change leaves the world and the parameter values as they were."""
+        self._pending = None
+        try:
+            candidate = dict(self._values)
+            candidate.update(groups.check_values({p.name: p.value for p in parameters if p.name in candidate}))
+            changed = sorted(k for k in candidate if candidate[k] != self._values[k])
+            fixed = [k for k in changed if not self._specs[k].runtime]
+            if fixed:
+                raise ValueError(f"{', '.join(fixed)}: read at start only (restart the node to change)")
+            config = groups.world_config_from(candidate)
+            change = self._world.prepare(config.ocean, config.pool, config.ripples, config.sph)
+        except Exception as error:   # noqa: BLE001 - ValueError, MemoryError (a size that cannot be allocated)...
+            reason = str(error) or repr(error)
             self.get_logger().warning(f"parameter change refused: {reason}")
             return SetParametersResult(successful=False, reason=reason)
+        self._pending = (candidate, change)
+        return SetParametersResult(successful=True)
+
+    def _apply_parameters(self, parameters) -> None:
+        """Post-set: the validated change goes into force."""
+        if self._pending is None:
+            return
+        (candidate, change), self._pending = self._pending, None
         try:
-            rate = float(candidate["publish_rate"])
-            if not (math.isfinite(rate) and rate > 0.0):
-                raise ValueError(f"publish_rate must be > 0 Hz, got {rate}")
-            ocean, pool = ocean_config_from(candidate), pool_config_from(candidate)
-            ripples = ripple_config_from(candidate)
-            sph = sph_config_from(candidate)
-            if pool is not None:
-                pool.build()   # validate everything before anything changes
-            if ripples is not None:
-                ripples.build(ocean.geometry)
-            self._world.configure_ocean(ocean)
-            self._world.configure_ripples(ripples)
-            self._world.configure_pool(pool)
-            self._world.configure_sph(sph)
-        except ValueError as error:
-            self.get_logger().warning(f"parameter change refused: {error}")
-            return SetParametersResult(successful=False, reason=str(error))
+            self._world.apply(change)
+        except ValueError as error:   # the world changed since validation (cannot happen from one executor)
+            self.get_logger().error(f"parameter change not applied: {error}")
+            return
         old, self._values = self._values, candidate
         self._ahead = None
         if candidate["publish_rate"] != old["publish_rate"]:
             self._timer.cancel()
             self.destroy_timer(self._timer)
-            self._timer = self.create_timer(1.0 / rate, self._on_timer)
-        if any(candidate[k] != old[k] for k in candidate if k.startswith(("pool.", "ocean.grid_size",
-                                                                          "ocean.patch_size", "ocean.model"))):
-            self._publish_grid_info()
-        return SetParametersResult(successful=True)
+            self._timer = self.create_timer(1.0 / candidate["publish_rate"], self._on_timer)
+        self._publish_grid_info()
 
 
 @functools.lru_cache(maxsize=8)

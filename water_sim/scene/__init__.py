@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from water_sim.config.schema import check_settings, setting
 from water_sim.optics.caustics import ReceiverGrid, caustics_from_grid
 from water_sim.world import OCEAN, POOL, SPH, OceanSnapshot, ParticleSnapshot, PoolSnapshot, World
 
@@ -27,22 +28,19 @@ CAUSTICS_MAX_CELLS = 256
 @dataclass(frozen=True)
 class SceneConfig:
     """The light and the scripted actions of the test scene."""
-    sun_elevation_deg: float = 60.0    # above the horizon
-    sun_azimuth_deg: float = 30.0      # direction the light comes FROM, degrees from +x towards +y
-    ocean_floor_depth: float = 10.0    # m below the ocean's mean level (the caustics receiver)
-    script: bool = True                # run the scripted bodies and disturbances
+    script: bool = setting(False, "Run the test scene's scripted bodies and disturbances")
+    sun_elevation: float = setting(60.0, "Sun elevation above the horizon", unit="deg", low=5.0, high=90.0)
+    sun_azimuth: float = setting(30.0, "Direction the sunlight comes from (from +x towards +y)", unit="deg",
+                                 low=-360.0, high=360.0)
+    ocean_floor_depth: float = setting(10.0, "Depth of the caustics-lit ocean floor below the mean level",
+                                       unit="m", low=0.5, high=1000.0)
 
     def __post_init__(self):
-        if not (math.isfinite(self.sun_elevation_deg) and 5.0 <= self.sun_elevation_deg <= 90.0):
-            raise ValueError(f"sun_elevation_deg must be in [5, 90], got {self.sun_elevation_deg}")
-        if not (math.isfinite(self.sun_azimuth_deg) and -360.0 <= self.sun_azimuth_deg <= 360.0):
-            raise ValueError(f"sun_azimuth_deg must be in [-360, 360], got {self.sun_azimuth_deg}")
-        if not (math.isfinite(self.ocean_floor_depth) and 0.5 <= self.ocean_floor_depth <= 1000.0):
-            raise ValueError(f"ocean_floor_depth must be in [0.5, 1000] m, got {self.ocean_floor_depth}")
+        check_settings(self)
 
     def sun_direction(self) -> np.ndarray:
         """Unit vector along the sunlight (pointing down, from the sun)."""
-        el, az = math.radians(self.sun_elevation_deg), math.radians(self.sun_azimuth_deg)
+        el, az = math.radians(self.sun_elevation), math.radians(self.sun_azimuth)
         return np.array([-math.cos(el) * math.cos(az), -math.cos(el) * math.sin(az), -math.sin(el)])
 
 
@@ -233,7 +231,7 @@ class TestScene:
 
     def __init__(self, world: World, config: SceneConfig | None = None):
         self.world = world
-        self.config = SceneConfig() if config is None else config
+        self.config = SceneConfig(script=True) if config is None else config
         self.script = SceneScript(default_script(world) if self.config.script else ())
         self.log: list[str] = []   # what the script did (and what was refused), in order
 

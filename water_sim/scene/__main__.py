@@ -30,11 +30,10 @@ def default_config() -> Path:
 
 
 def build_scene(config_file: Path):
-    from water_sim.ros.parameters import load_parameter_file, scene_config_from, world_from
+    from water_sim.config import groups
     from water_sim.scene import TestScene
-    values = load_parameter_file(config_file)
-    world = world_from(values)
-    return TestScene(world, scene_config_from(values))
+    values = groups.load_parameter_file(config_file)
+    return TestScene(groups.world_from(values), groups.SCENE.build(values))
 
 
 def main(argv=None) -> int:

@@ -1,7 +1,7 @@
 """Vectorisable sin/cos for numba kernels.
 
-This numba has no vectorised sin/cos and its scalar libm calls cost 2.5-7x in the hot loops
-(shared/references/performance.md). The phase is reduced to [-pi, pi] in float64 (so t = 1e4 s keeps ~1e-12 rad),
+This numba has no vectorised sin/cos and its scalar libm calls cost 2.5-7x in the hot loops (docs/performance.md,
+section numba traps). The phase is reduced to [-pi, pi] in float64 (so t = 1e4 s keeps ~1e-12 rad),
 then Taylor polynomials of degree 17 / 18 (remainder pi^19/19! = 2.3e-8) are evaluated in float32 by Horner:
 absolute error below 1e-6, the float32 resolution of the fields.
 """

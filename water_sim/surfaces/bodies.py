@@ -1,6 +1,6 @@
 """Floating rigid bodies (spheres and axis-aligned boxes) on a water surface, two-way coupled with a HeightField.
 
-Per step and body (Mueller-Fischer, GDC 2008, "object coupling"; shared/references/physics.md):
+Per step and body (Mueller-Fischer, GDC 2008, "object coupling"; docs/references.md, section Floating bodies):
 - the water height above every footprint column (cell centres of the surface's grid; a HeightField's own columns,
   any other WaterSurface through ``sample``), and the body's submerged height per column: box
   clamp(water - bottom, 0, lz) weighted by the cell's covered area fraction, sphere the part of the vertical chord

@@ -33,7 +33,7 @@ from water_sim.surfaces.procedural import (NEWTON_ITERATIONS, NEWTON_TOLERANCE, 
                                            LagrangianState, ProceduralSurface, compile_serial_and_parallel)
 from water_sim.surfaces.sea_state import SeaState
 
-try:  # FFTW through pyfftw is 1.2-2.9x faster than numpy/scipy FFT here (shared/references/performance.md)
+try:  # FFTW through pyfftw is 1.2-2.9x faster than numpy/scipy FFT here (docs/performance.md, section FFT ocean)
     import pyfftw
 except ImportError:  # pragma: no cover - exercised only where pyfftw is missing
     pyfftw = None
@@ -231,7 +231,7 @@ class FFTOcean(ProceduralSurface):
     """Tessendorf FFT ocean patch of ``grid_size`` N nodes and ``patch_size`` L metres per side.
 
     Amplitudes h0(k) = (xi_r + i xi_i) sqrt(F(k) dk^2) / 2 from the sea state's directional density F, so the field
-    variance is sum F dk^2 = m0 (shared/references/physics.md); xi are seeded per wavenumber (lattice.py).
+    variance is sum F dk^2 = m0 (docs/references.md, section FFT ocean); xi are seeded per wavenumber (lattice.py).
 
     ``grid`` evaluates the spectrum exactly at the N x N nodes. ``sample`` reads a second evaluation on a grid
     refined 1.5x by zero padding (the same band-limited field), stored as cubic B-spline coefficients (the prefilter

@@ -3,8 +3,9 @@ Simulation for Games Using Height Fields", GDC 2008).
 
 Update (the talk's semi-implicit Euler, which is the leapfrog scheme u^{n+1} - 2u^n + u^{n-1} = dt^2 c^2 L u^n):
     v += dt c^2 (u_E + u_W + u_N + u_S - 4 u) / dx^2;  v *= exp(-damping dt);  u += dt v.
-The 2D scheme is stable only for c dt / dx <= 1/sqrt(2) (shared/references/physics.md; the talk's c < dx/dt is the
-1D bound), so the solver runs fixed internal steps below that bound and sub-steps in simulation time.
+The 2D scheme is stable only for c dt / dx <= 1/sqrt(2) (docs/references.md, section Height field; the talk's
+c < dx/dt is the 1D bound), so the solver runs fixed internal steps below that bound and sub-steps in
+simulation time.
 
 Walls are faces of zero conductance: the Laplacian is a sum of face fluxes w (u_n - u), w = 1 between two water
 cells and 0 at a wall or obstacle (the Neumann ghost cell u_ghost = u). Every flux enters one cell and leaves its
@@ -32,7 +33,8 @@ MAX_STEPS_PER_CALL = 100_000
 DEFAULT_CFL = 0.9 / math.sqrt(2.0)
 """c dt / dx of the default time step: 90% of the 2D stability bound 1/sqrt(2)."""
 PARALLEL_FROM_CELLS = 1024 * 1024
-"""A parallel region costs ~50 us with OMP_WAIT_POLICY=PASSIVE (performance.md: 2 threads lose at 512^2)."""
+"""A parallel region costs ~50 us with OMP_WAIT_POLICY=PASSIVE (docs/performance.md, sections Threads and
+Reference timings: 2 threads lose at 512^2)."""
 FLUSH_BELOW = 1e-30
 """u and v below this (m, m/s) are set to 0: the exponentially small precursors ahead of a wave front otherwise
 become float32 subnormals, which run ~100x slower on x86 (measured 0.11 -> 0.25 ms per 512^2 step with a few
@@ -240,8 +242,9 @@ class HeightField(WaterSurface):
 
     ``height`` (ny, nx) float32 is the surface elevation above the rest level z = 0, ``velocity`` its vertical
     velocity; cell centres at origin + (j + 0.5) resolution (PatchGeometry). Wave speed c = sqrt(g depth) (the
-    shallow-water limit, physics.md) unless ``wave_speed`` is given; ``damping`` is a rate (1/s): v *= exp(-damping
-    dt) each step. ``obstacles`` (ny, nx) bool marks dry cells (reflecting walls, kept at u = 0).
+    shallow-water limit, docs/references.md, section Dispersion) unless ``wave_speed`` is given; ``damping`` is a
+    rate (1/s): v *= exp(-damping dt) each step. ``obstacles`` (ny, nx) bool marks dry cells (reflecting walls,
+    kept at u = 0).
     Simulation time only moves forward; the state after advancing to t depends only on floor(t / dt).
     """
 

@@ -11,11 +11,74 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from water_sim.config.schema import check_settings, setting
+from water_sim.registry import Registry
 from water_sim.surfaces import spectra
 from water_sim.surfaces.dispersion import angular_frequency, group_speed
-from water_sim.surfaces.spreading import SPREADING_NAMES, make_spreading, wrap_angle
+from water_sim.surfaces.spreading import SPREADINGS, make_spreading, wrap_angle
 
-SPECTRUM_NAMES = ("phillips", "pierson_moskowitz", "jonswap", "jonswap_dnv")
+
+class PiersonMoskowitz:
+    """Fully developed sea (Pierson & Moskowitz 1964) from U10."""
+    wavenumber_spectrum = None
+
+    @staticmethod
+    def peak_frequency(sea: "SeaState") -> float:
+        return spectra.pierson_moskowitz_peak_frequency(sea.wind_speed)
+
+    @staticmethod
+    def frequency_spectrum(omega, sea: "SeaState"):
+        return spectra.pierson_moskowitz(omega, sea.wind_speed)
+
+
+class Jonswap:
+    """Fetch-limited JONSWAP (Hasselmann et al. 1973) from U10 and fetch; gamma 3.3 unless given."""
+    wavenumber_spectrum = None
+
+    @staticmethod
+    def peak_frequency(sea: "SeaState") -> float:
+        return spectra.jonswap_fetch_parameters(sea.wind_speed, sea.fetch)[1]
+
+    @staticmethod
+    def frequency_spectrum(omega, sea: "SeaState"):
+        return spectra.jonswap(omega, sea.wind_speed, sea.fetch,
+                               spectra.JONSWAP_GAMMA if sea.gamma is None else sea.gamma)
+
+
+class JonswapDNV:
+    """JONSWAP by Hs and Tp (DNV-RP-C205, with its gamma rule unless gamma is given)."""
+    wavenumber_spectrum = None
+
+    @staticmethod
+    def peak_frequency(sea: "SeaState") -> float:
+        return 2.0 * math.pi / sea.tp
+
+    @staticmethod
+    def frequency_spectrum(omega, sea: "SeaState"):
+        return spectra.jonswap_dnv(omega, sea.hs, sea.tp, sea.gamma)
+
+
+class Phillips:
+    """Tessendorf's Phillips spectrum: a wavenumber spectrum (no frequency form)."""
+    frequency_spectrum = None
+
+    @staticmethod
+    def peak_frequency(sea: "SeaState") -> float:
+        return float(angular_frequency(spectra.phillips_peak_wavenumber(sea.wind_speed), sea.depth))
+
+    @staticmethod
+    def wavenumber_spectrum(k, sea: "SeaState"):
+        return spectra.phillips(k, sea.wind_speed, small_wave_cutoff=sea.small_wave_cutoff)
+
+
+SPECTRA = Registry("spectrum")
+"""name -> spectrum: ``peak_frequency(sea)`` and either ``frequency_spectrum(omega, sea)`` (mapped to wavenumber
+with the dispersion relation, TMA-corrected at finite depth) or ``wavenumber_spectrum(k, sea)``. Adding one: its
+class and one line."""
+SPECTRA.register("phillips", Phillips)
+SPECTRA.register("pierson_moskowitz", PiersonMoskowitz)
+SPECTRA.register("jonswap", Jonswap)
+SPECTRA.register("jonswap_dnv", JonswapDNV)
 
 
 @dataclass(frozen=True)
@@ -23,59 +86,42 @@ class SeaState:
     """Inputs of the wave spectrum. ``wind_direction`` is the direction the wind blows *towards*, radians from +x
     (counter-clockwise, REP-103); ``depth`` = math.inf for deep water (finite depth also applies the TMA factor to
     the frequency spectra). ``gamma`` None means 3.3 (jonswap) or the DNV rule from Hs and Tp (jonswap_dnv)."""
-    spectrum: str = "jonswap"
-    wind_speed: float = 10.0       # U10 (m/s)
-    wind_direction: float = 0.0    # rad
-    fetch: float = 100_000.0       # m (jonswap)
-    hs: float = 2.0                # m (jonswap_dnv)
-    tp: float = 8.0                # s (jonswap_dnv)
-    gamma: float | None = None
-    spreading: str = "cos2s"
-    spreading_s: float = 10.0      # exponent of the cos2s spreading
-    depth: float = math.inf        # m
-    small_wave_cutoff: float = 0.0  # m, Tessendorf's l (phillips)
+    spectrum: str = setting("jonswap", "Wave spectrum", choices=SPECTRA)
+    wind_speed: float = setting(10.0, "Wind speed U10 at 10 m", unit="m/s", low=0.1, high=60.0)
+    wind_direction: float = setting(0.0, "Direction the wind blows towards (counter-clockwise from +x)", unit="rad",
+                                    low=-2 * math.pi, high=2 * math.pi)
+    fetch: float = setting(100_000.0, "Fetch of the fetch-limited JONSWAP spectrum", unit="m", low=100.0, high=1e7)
+    hs: float = setting(2.0, "Significant wave height (jonswap_dnv)", unit="m", low=0.001, high=30.0)
+    tp: float = setting(8.0, "Peak period (jonswap_dnv)", unit="s", low=0.5, high=30.0)
+    gamma: float | None = setting(None, "JONSWAP peak enhancement; 0 = 3.3 (jonswap) or the DNV rule (jonswap_dnv)",
+                                  low=1.0, high=10.0, off=0.0)
+    spreading: str = setting("cos2s", "Directional spreading function", choices=SPREADINGS)
+    spreading_s: float = setting(10.0, "Exponent s of the cos2s spreading", low=0.0, high=1000.0)
+    depth: float = setting(math.inf, "Water depth for finite-depth dispersion and TMA; 0 = deep water", unit="m",
+                           low=0.01, high=11_000.0, off=0.0)
+    small_wave_cutoff: float = setting(0.0, "Tessendorf's small-wave cutoff l (phillips)", unit="m", low=0.0,
+                                       high=1000.0)
 
     def __post_init__(self):
-        if self.spectrum not in SPECTRUM_NAMES:
-            raise ValueError(f"unknown spectrum {self.spectrum!r}; expected one of {', '.join(SPECTRUM_NAMES)}")
-        if self.spreading not in SPREADING_NAMES:
-            raise ValueError(f"unknown spreading {self.spreading!r}; expected one of {', '.join(SPREADING_NAMES)}")
-        for name, low, high in (("wind_speed", 0.1, 60.0), ("fetch", 100.0, 1e7), ("hs", 1e-3, 30.0),
-                                ("tp", 0.5, 30.0), ("spreading_s", 0.0, 1000.0), ("small_wave_cutoff", 0.0, 1e3)):
-            value = float(getattr(self, name))
-            if not (low <= value <= high):
-                raise ValueError(f"{name} must be in [{low}, {high}], got {value}")
-        if not math.isfinite(self.wind_direction):
-            raise ValueError(f"wind_direction must be finite, got {self.wind_direction}")
-        if not (self.depth > 0.0):
-            raise ValueError(f"depth must be > 0 m (inf for deep water), got {self.depth}")
-        if self.gamma is not None and not (1.0 <= self.gamma <= 10.0):
-            raise ValueError(f"gamma must be in [1, 10], got {self.gamma}")
+        check_settings(self)
 
     def with_changes(self, **changes) -> "SeaState":
         return replace(self, **changes)
 
+    @property
+    def model(self):
+        """The registered spectrum."""
+        return SPECTRA[self.spectrum]
+
     def peak_frequency(self) -> float:
         """omega_p (rad/s) of the spectrum."""
-        if self.spectrum == "pierson_moskowitz":
-            return spectra.pierson_moskowitz_peak_frequency(self.wind_speed)
-        if self.spectrum == "jonswap":
-            return spectra.jonswap_fetch_parameters(self.wind_speed, self.fetch)[1]
-        if self.spectrum == "jonswap_dnv":
-            return 2.0 * math.pi / self.tp
-        return float(angular_frequency(spectra.phillips_peak_wavenumber(self.wind_speed), self.depth))
+        return self.model.peak_frequency(self)
 
     def frequency_spectrum(self, omega):
-        """S(omega) including the TMA factor at finite depth (not defined for phillips)."""
-        if self.spectrum == "pierson_moskowitz":
-            s = spectra.pierson_moskowitz(omega, self.wind_speed)
-        elif self.spectrum == "jonswap":
-            s = spectra.jonswap(omega, self.wind_speed, self.fetch,
-                                spectra.JONSWAP_GAMMA if self.gamma is None else self.gamma)
-        elif self.spectrum == "jonswap_dnv":
-            s = spectra.jonswap_dnv(omega, self.hs, self.tp, self.gamma)
-        else:
-            raise ValueError("phillips is a wavenumber spectrum; use omnidirectional_wavenumber_spectrum")
+        """S(omega) including the TMA factor at finite depth (not defined for wavenumber spectra)."""
+        if self.model.frequency_spectrum is None:
+            raise ValueError(f"{self.spectrum} is a wavenumber spectrum; use omnidirectional_wavenumber_spectrum")
+        s = self.model.frequency_spectrum(omega, self)
         if math.isfinite(self.depth):
             s = s * spectra.tma_factor(omega, self.depth)
         return s
@@ -83,8 +129,8 @@ class SeaState:
     def omnidirectional_wavenumber_spectrum(self, k):
         """S(k) (m^3) with integral S dk = m0."""
         k = np.abs(np.asarray(k, dtype=float))
-        if self.spectrum == "phillips":
-            return spectra.phillips(k, self.wind_speed, small_wave_cutoff=self.small_wave_cutoff)
+        if self.model.wavenumber_spectrum is not None:
+            return self.model.wavenumber_spectrum(k, self)
         safe_k = np.where(k > 0.0, k, 1.0)
         s = self.frequency_spectrum(angular_frequency(safe_k, self.depth)) * group_speed(safe_k, self.depth)
         return np.where(k > 0.0, s, 0.0)

@@ -1,7 +1,7 @@
 """Ocean wave spectra: one-sided frequency spectra S(omega) (m^2 s / rad) and the Phillips wavenumber spectrum.
 
 Each function is a small unit with its published constants; ``m0 = integral S domega`` is the surface variance and
-Hs = 4 sqrt(m0). Sources and check values: shared/references/physics.md.
+Hs = 4 sqrt(m0). Sources and check values: docs/references.md, section Spectra.
 """
 from __future__ import annotations
 

@@ -1,7 +1,7 @@
 """Directional spreading functions D(theta; omega), each normalised so that integral_{-pi}^{pi} D dtheta = 1.
 
 ``delta_theta`` is the wave direction minus the mean (wind) direction, in radians; any real value is wrapped.
-Sources: shared/references/physics.md.
+Sources: docs/references.md, section Spreading.
 """
 from __future__ import annotations
 
@@ -12,8 +12,7 @@ import numpy as np
 from scipy.special import gammaln
 
 from water_sim.constants import GRAVITY
-
-SPREADING_NAMES = ("cos2", "cos2s", "mitsuyasu", "donelan_banner")
+from water_sim.registry import Registry
 
 Spreading = Callable[[np.ndarray, np.ndarray], np.ndarray]
 """D(delta_theta, omega) -> density per radian."""
@@ -70,16 +69,18 @@ def donelan_banner(delta_theta, beta):
 
 
 def make_spreading(name: str, omega_p: float, wind_speed: float, s: float = 10.0) -> Spreading:
-    """The spreading ``name`` (one of SPREADING_NAMES) with its parameters bound: D(delta_theta, omega).
+    """The registered spreading ``name`` with its parameters bound: D(delta_theta, omega).
 
     cos2s uses the fixed exponent ``s``; mitsuyasu and donelan_banner vary with omega / omega_p.
     """
-    if name == "cos2":
-        return lambda dth, omega: cos2(dth)
-    if name == "cos2s":
-        return lambda dth, omega: cos_2s(dth, s)
-    if name == "mitsuyasu":
-        return lambda dth, omega: cos_2s(dth, mitsuyasu_s(omega, omega_p, wind_speed))
-    if name == "donelan_banner":
-        return lambda dth, omega: donelan_banner(dth, donelan_banner_beta(omega, omega_p))
-    raise ValueError(f"unknown spreading {name!r}; expected one of {', '.join(SPREADING_NAMES)}")
+    return SPREADINGS[name](omega_p, wind_speed, s)
+
+
+SPREADINGS = Registry("spreading function")
+"""name -> factory (omega_p, wind_speed, s) -> D(delta_theta, omega). Adding one: its D function and one line."""
+SPREADINGS.register("cos2", lambda omega_p, wind_speed, s: lambda dth, omega: cos2(dth))
+SPREADINGS.register("cos2s", lambda omega_p, wind_speed, s: lambda dth, omega: cos_2s(dth, s))
+SPREADINGS.register("mitsuyasu", lambda omega_p, wind_speed, s:
+                    lambda dth, omega: cos_2s(dth, mitsuyasu_s(omega, omega_p, wind_speed)))
+SPREADINGS.register("donelan_banner", lambda omega_p, wind_speed, s:
+                    lambda dth, omega: donelan_banner(dth, donelan_banner_beta(omega, omega_p)))

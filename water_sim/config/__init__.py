@@ -1,0 +1,1 @@
+"""Configuration: the schema machinery (``schema``) and the node's parameter groups built from it (``groups``)."""
