@@ -30,7 +30,7 @@ def test_fast_grid_matches_numpy_reference():
 
 def test_trochoid_eulerian_mean_level():
     # Single deep-water wave with Q = 1 (Gerstner's trochoid): the mean surface at fixed points lies kA^2/2 below
-    # the orbit centres (physics.md).
+    # the orbit centres (docs/references.md, Wave sums).
     patch, m, amp = 100.0, 5, 0.8
     waves = one_wave(patch, m, amp)
     surface = GerstnerWaves(waves, 64, patch, choppiness=1.0)
@@ -90,7 +90,7 @@ def test_guard_rejects_bad_settings():
 
 
 def test_gerstner_wave_travels_at_the_dispersion_phase_speed():
-    # lambda = 50 m at h = 10 m: c = 8.147 m/s (physics.md table).
+    # lambda = 50 m at h = 10 m: c = 8.147 m/s (docs/references.md, Dispersion).
     patch, m = 100.0, 2
     waves = one_wave(patch, m, 0.3, depth=10.0)
     surface = GerstnerWaves(waves, 64, patch, choppiness=0.5, depth=10.0)

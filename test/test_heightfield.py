@@ -24,7 +24,8 @@ def test_default_step_is_below_the_2d_stability_bound():
     c = math.sqrt(GRAVITY * 1.0)
     assert hf.geometry.shape == (50, 100)
     assert hf.wave_speed == pytest.approx(c)
-    # physics.md: the 2D explicit scheme is stable only for c dt / dx <= 1/sqrt(2); default is 90% of it.
+    # docs/references.md, Height field: the 2D explicit scheme is stable only for c dt / dx <= 1/sqrt(2); default
+    # is 90% of it.
     assert hf.cfl == pytest.approx(0.9 / math.sqrt(2.0))
     assert DEFAULT_CFL < 1.0 / math.sqrt(2.0)
 
@@ -41,7 +42,8 @@ def test_too_large_internal_step_is_refused():
 
 def test_wave_front_travels_at_shallow_water_speed():
     """A point disturbance in a large pool: the radius where |u| first exceeds a threshold grows at c = sqrt(g h)
-    (3.132 m/s at h = 1 m, physics.md). The fit starts at t = 1 s, once the front has left the bump (r0 ~ 3 sigma).
+    (3.132 m/s at h = 1 m, docs/references.md, Height field). The fit starts at t = 1 s, once the front has left
+    the bump (r0 ~ 3 sigma).
     Tolerance 3%: the front is carried by the long waves of the bump (k dx ~ 0.3), whose numerical phase speed
     errs by ~(k dx)^2 / 24 (1 - CFL^2) < 0.5%, plus the threshold's small drift with the 1/sqrt(r) decay
     (measured: +0.1% at 1e-4 m, -1.0% at 1e-3 m)."""

@@ -1,4 +1,5 @@
-"""Directional spreading functions: each integrates to 1 over the circle (physics.md) and peaks downwind."""
+"""Directional spreading functions: each integrates to 1 over the circle (docs/references.md, Spreading) and peaks
+downwind."""
 import math
 
 import numpy as np

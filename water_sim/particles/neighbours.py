@@ -13,10 +13,10 @@ row of 3 adjacent cells (x - 1 .. x + 1) is ONE contiguous index range
             for j in range(np.uint64(starts[row + max(x - 1, 0)]), np.uint64(starts[row + min(x + 2, nx)])):
                 ...   # candidate neighbour j, test r^2 < h^2
 
-(the unsigned bounds let numba vectorise the inner loop, performance.md). ``neighbour_list`` stores the pairs
-found that way (CSR); ``neighbour_tables`` fills fixed-capacity tables in one pass after each sort, and every
-solver (wcsph.py, lennard_jones.py, pbf.py, dfsph.py) loops over those tables instead of walking the grid itself
-(``pair`` reads one table entry).
+(the unsigned bounds let numba vectorise the inner loop, docs/performance.md, numba traps). ``neighbour_list``
+stores the pairs found that way (CSR); ``neighbour_tables`` fills fixed-capacity tables in one pass after each sort,
+and every solver (wcsph.py, lennard_jones.py, pbf.py, dfsph.py) loops over those tables instead of walking the grid
+itself (``pair`` reads one table entry).
 """
 from __future__ import annotations
 

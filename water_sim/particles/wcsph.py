@@ -17,7 +17,7 @@ tables filled once after the sort by ``neighbours.neighbour_tables``; density an
             v = 0 and rho = rho_i, so walls have the same friction).
   integrate symplectic Euler v += dt a, x += dt v.
   step      dt = min(0.4 h / (c + v_max_now), 0.25 sqrt(h / a_max)): CFL on the CURRENT maximum speed (impacts reach
-            several times sqrt(2 g H) locally, performance.md) plus Monaghan's force condition.
+            several times sqrt(2 g H) locally, docs/performance.md, SPH) plus Monaghan's force condition.
 Kernel support h = 2 x particle spacing; the particle mass m = rho0 / sum_lattice W makes a particle inside the
 initial lattice exactly rho0, and the spiky gradient is scaled by ``lattice_gradient_correction`` (1.145 in 2D,
 1.056 in 3D) so that the pressure gradient of a linear field is exact on that lattice (hydrostatics).

@@ -47,6 +47,29 @@ LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=R
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
+def guarded_service(callback, logger, ok_field: str = "success"):
+    """A service callback whose exceptions become a refused response with the reason: ValueError is a refusal
+    (logged as a warning), anything else a bug (logged as an error with its traceback). No request can kill the
+    node."""
+    name = callback.__name__.removeprefix("_on_")
+
+    def guarded(request, response):
+        try:
+            return callback(request, response)
+        except ValueError as error:
+            logger.warning(f"{name} refused: {error}")
+            message = str(error)
+        except Exception as error:   # noqa: BLE001 - report it, keep serving
+            logger.error(f"{name} failed: {error!r}\n{traceback.format_exc()}")
+            message = f"internal error: {error!r}"
+        setattr(response, ok_field, False)
+        response.message = message
+        if hasattr(response, "id"):
+            response.id = -1
+        return response
+    return guarded
+
+
 class OceanNode(Node):
     def __init__(self, **kwargs):
         super().__init__("ocean_node", **kwargs)
@@ -273,27 +296,7 @@ class OceanNode(Node):
     # --- services -------------------------------------------------------------------------------------
 
     def _guarded(self, callback, ok_field: str = "success"):
-        """A service callback whose unexpected exceptions become a refused response with the reason (and an
-        error in the log with the traceback): no request can kill the node."""
-        def guarded(request, response):
-            try:
-                return callback(request, response)
-            except ValueError as error:   # the documented refusals: the request is invalid here
-                self.get_logger().warning(f"{callback.__name__.removeprefix('_on_')} refused: {error}")
-                return self._refused(response, ok_field, str(error))
-            except Exception as error:   # noqa: BLE001 - anything else is a bug: report it, keep serving
-                self.get_logger().error(f"{callback.__name__.removeprefix('_on_')} failed: {error!r}\n"
-                                        f"{traceback.format_exc()}")
-                return self._refused(response, ok_field, f"internal error: {error!r}")
-        return guarded
-
-    @staticmethod
-    def _refused(response, ok_field: str, message: str):
-        setattr(response, ok_field, False)
-        response.message = message
-        if hasattr(response, "id"):
-            response.id = -1
-        return response
+        return guarded_service(callback, self.get_logger(), ok_field)
 
     def _on_sample_surface(self, request, response):
         x = np.frombuffer(request.x, dtype=np.float64)
