@@ -7,9 +7,10 @@
 # Environment: PYTHON   interpreter to create the venv with (default: python3)
 #              WATER_SIM_VENV   venv location (default: <repo>/.venv)
 #
-# Idempotent: a stamp in the venv holds a hash of everything that decides its content; when it is
-# unchanged the script exits at once. Needs only Debian's python3 (+ python3-venv, python3-dev),
-# cmake >= 3.21 and g++; everything else comes from PyPI.
+# Idempotent: a stamp in the venv holds a hash of everything that decides its content, another one a
+# hash of the package's Python sources (for the numba warm-up); when both are unchanged the script exits
+# at once. Needs only Debian's python3 (+ python3-venv, python3-dev), cmake >= 3.21 and g++; everything
+# else comes from PyPI.
 set -euo pipefail
 
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -36,8 +37,20 @@ inputs_hash() {
   } | sha256sum | cut -d' ' -f1
 }
 
+# Hash of the package's Python sources, names, mtimes and sizes (numba invalidates a file's kernel cache
+# when its mtime or size changes): a change reruns the numba warm-up below.
+sources_hash() {
+  {
+    find water_sim -name '*.py' -not -path '*/__pycache__/*' -printf '%p %T@ %s\n' | LC_ALL=C sort
+    find water_sim -name '*.py' -not -path '*/__pycache__/*' -print0 | LC_ALL=C sort -z | xargs -0 sha256sum
+  } | sha256sum | cut -d' ' -f1
+}
+
 HASH=$(inputs_hash)
-if [[ $FORCE == 0 && -x $VENV/bin/python && -f $STAMP && $(<"$STAMP") == "$HASH" ]]; then
+SRC_HASH=$(sources_hash)
+WARMUP_STAMP=$VENV/.water_sim_stamp_warmup
+if [[ $FORCE == 0 && -x $VENV/bin/python && -f $STAMP && $(<"$STAMP") == "$HASH" \
+      && -f $WARMUP_STAMP && $(<"$WARMUP_STAMP") == "$SRC_HASH" ]]; then
   log "up to date ($VENV)"
   exit 0
 fi
@@ -152,6 +165,21 @@ from water_sim_interfaces.srv import SampleSurface, Disturb, SpawnBody, RemoveBo
   || die "import check failed in $VENV"
 [[ -x $VENV/bin/ocean_node ]] || die "console script $VENV/bin/ocean_node missing after install"
 "${PIP[@]}" check >/dev/null || log "warning: 'pip check' reports conflicts (run: $PY -m pip check)"
+
+# --- numba warm-up -------------------------------------------------------------------------------
+# Compile every numba kernel into numba's on-disk cache (water_sim/**/__pycache__, or $NUMBA_CACHE_DIR if
+# set: the node must then run with the same value), so the node's first start does not spend ~15 s
+# compiling. Runs on every invocation that gets this far. numba invalidates a file's cache when that file
+# changes, but not its callers in other files (an inlined helper such as surfaces/_fastmath.py): when the
+# sources changed since the last warm-up, the package's cache files are deleted first (a full compile).
+if [[ $FORCE == 1 || ! -f $WARMUP_STAMP || $(<"$WARMUP_STAMP") != "$SRC_HASH" ]]; then
+  find water_sim -path '*/__pycache__/*' \( -name '*.nbi' -o -name '*.nbc' \) -delete
+  log "numba warm-up (sources changed: full compile, ~30 s)"
+else
+  log "numba warm-up (sources unchanged: cache check)"
+fi
+run_logged numba-warmup "$PY" -m water_sim.warmup
+echo "$SRC_HASH" >"$WARMUP_STAMP"
 
 echo "$HASH" >"$STAMP"
 log "done: $VENV (numpy $("$PY" -c 'import numpy; print(numpy.__version__)'))"

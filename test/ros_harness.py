@@ -102,3 +102,43 @@ class Latest:
     @property
     def last(self):
         return self.messages[-1] if self.messages else None
+
+
+class Launcher:
+    """launch(domain_id, *ros_args) -> (node process, client); ``close`` tears every one down."""
+
+    def __init__(self, log_dir: Path):
+        self._log_dir = log_dir
+        self._started = []
+
+    def __call__(self, domain_id: int, *ros_args: str):
+        node = NodeProcess(domain_id, *ros_args, log_path=self._log_dir / f"ocean_node_{len(self._started)}.log")
+        client = Client(domain_id)
+        self._started.append((node, client))
+        return node, client
+
+    def close(self) -> None:
+        for node, client in self._started:
+            client.close()
+            node.stop()
+
+
+def wait_for(client: Client, node: NodeProcess, latest: Latest, count: int = 1, timeout: float = START_TIMEOUT):
+    """Spin until ``latest`` holds ``count`` messages; fails with the node's log if it died or nothing came."""
+    ok = client.spin_until(lambda: len(latest.messages) >= count or not node.alive(), timeout)
+    assert node.alive(), node.log()
+    assert ok, f"no message in {timeout} s\n{node.log()}"
+
+
+def ros_parameter(name: str, value):
+    """An rcl_interfaces Parameter of the value's type (bool before int: bool is an int in Python)."""
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    if isinstance(value, str):
+        pv = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value)
+    elif isinstance(value, bool):
+        pv = ParameterValue(type=ParameterType.PARAMETER_BOOL, bool_value=value)
+    elif isinstance(value, int):
+        pv = ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=value)
+    else:
+        pv = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=float(value))
+    return Parameter(name=name, value=pv)

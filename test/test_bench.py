@@ -3,6 +3,10 @@ import json
 import subprocess
 import sys
 
+import pytest
+
+pytestmark = pytest.mark.validation
+
 
 def test_ocean_bench_json_lines():
     out = subprocess.run([sys.executable, "-m", "water_sim.bench", "ocean", "--json", "--sizes", "64",

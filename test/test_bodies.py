@@ -11,6 +11,8 @@ from water_sim.surfaces.fft_ocean import FFTOcean
 from water_sim.surfaces.heightfield import HeightField
 from water_sim.surfaces.sea_state import SeaState
 
+pytestmark = pytest.mark.unit
+
 
 def _run(system, body_id, t_end, every=0.02):
     z = []
@@ -164,6 +166,7 @@ def test_a_body_smaller_than_the_ocean_cells_still_floats_at_its_archimedes_draf
     # A flat 2 m-cell ocean and a 0.5 m sphere of density 500: half its volume submerged puts its centre at the
     # waterline (the fine footprint sees the sphere; the ocean's own columns would miss it).
     import numpy as np
+
     from water_sim.surfaces.bodies import BodySystem
     from water_sim.surfaces.fft_ocean import FFTOcean
     flat = FFTOcean.from_amplitudes(np.zeros((32, 32), complex), 64.0)

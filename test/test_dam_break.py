@@ -19,9 +19,12 @@ holds the column together (Z = 1.04 -> 1.16 over the same times, -15 % to -72 %)
 import math
 
 import numpy as np
+import pytest
 
-from water_sim.bench.dam_break_plot import A, G, MARTIN_MOYCE_N2_2   # T = t sqrt(2 g / a), Z = x_front / a
+from water_sim.bench.dam_break_plot import MARTIN_MOYCE_N2_2, A, G  # T = t sqrt(2 g / a), Z = x_front / a
 from water_sim.particles import ParticleFluid, SPHConfig
+
+pytestmark = pytest.mark.validation
 
 
 def front_history(solver: str, divisions: int = 20, **extra):

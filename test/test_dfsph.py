@@ -33,6 +33,7 @@ def settled_tank():
     return f, acc / len(times), errors
 
 
+@pytest.mark.validation
 def test_dfsph_hydrostatic_pressure(settled_tank):
     """p_i = rho0 rho^_i^2 (k_i of both solvers) x the local gradient gain (dfsph.py). Measured (bands of 5 layers
     from the surface): 1.29, 1.23, 1.18, 1.11, 1.11, 1.11 x rho g depth; least-squares slope below 5 layers
@@ -55,6 +56,7 @@ def test_dfsph_hydrostatic_pressure(settled_tank):
     assert slope == pytest.approx(9810.0, rel=0.10)
 
 
+@pytest.mark.validation
 def test_dfsph_hydrostatic_density_error(settled_tank):
     """Measured: mean compression <= 0.0101 % (the target 0.01 %), max 0.09 % over the 20 frames. Asserted: mean
     <= 0.05 %, max <= 1 % (the issue's bound), the water at rest (max speed < 0.3 m/s; measured ~0.1) and in the
@@ -68,6 +70,7 @@ def test_dfsph_hydrostatic_density_error(settled_tank):
     assert abs(np.quantile(pos[:, 2], 0.99) - 0.29) < 0.01     # no sinking into the floor, no lift-off
 
 
+@pytest.mark.validation
 def test_dfsph_dam_break_front_against_martin_moyce_and_ritter():
     """a/20 (800 particles), default settings (CFL 0.4, 0.1 % target). Measured deviation from Martin & Moyce at the
     five points: +14, +18, +13, +10, +8 % (the same early lead as PBF and WCSPH, test_dam_break.py: the experiment's
@@ -89,6 +92,7 @@ def test_dfsph_dam_break_front_against_martin_moyce_and_ritter():
     assert np.all(np.diff(fronts) > 0)
 
 
+@pytest.mark.unit
 def test_dfsph_time_step_is_cfl_and_lands_on_times():
     f = ParticleFluid(SPHConfig(solver="dfsph", **TANK))
     s = f.solver
@@ -99,6 +103,7 @@ def test_dfsph_time_step_is_cfl_and_lands_on_times():
     assert s.iterations >= 2 and s.div_iterations >= 1 and set(s.timings) >= {"neighbours", "density"}
 
 
+@pytest.mark.unit
 def test_dfsph_momentum_conserved_without_walls():
     """A free blob in zero gravity with random velocities: pressure, viscosity and XSPH are pair-antisymmetric,
     so momentum changes only by float32 rounding (cf. the WCSPH test)."""
@@ -117,6 +122,7 @@ def test_dfsph_momentum_conserved_without_walls():
     assert s.iterations >= 2
 
 
+@pytest.mark.unit
 def test_dfsph_blow_up_guard_restores_its_state():
     f = ParticleFluid(SPHConfig(solver="dfsph", **TANK))
     f.advance_to(0.02)
@@ -129,6 +135,7 @@ def test_dfsph_blow_up_guard_restores_its_state():
     assert f.failed is None and np.allclose(f.positions, good, atol=1e-4)
 
 
+@pytest.mark.unit
 @pytest.mark.parametrize("kwargs", [dict(max_error=0.0), dict(max_error=0.5), dict(cfl=2.0),
                                     dict(cfl=float("nan")), dict(max_iterations=0), dict(viscosity=-1.0),
                                     dict(max_dt=1.0), dict(xsph=1.0)])
@@ -137,11 +144,13 @@ def test_dfsph_bad_configs_refused(kwargs):
         DFSPHSettings(**kwargs)
 
 
+@pytest.mark.unit
 def test_solver_settings_must_belong_to_the_solver():
     with pytest.raises(ValueError, match="DFSPHSettings"):
         SPHConfig(solver="dfsph", solver_settings=PBFSettings())
 
 
+@pytest.mark.unit
 def test_dfsph_is_a_registered_solver():
     from water_sim.particles.solvers import SOLVERS
     assert "dfsph" in SOLVERS
@@ -153,6 +162,7 @@ def test_dfsph_is_a_registered_solver():
     assert f.pressure.shape == (f.n_particles,) and np.all(f.pressure >= 0.0)
 
 
+@pytest.mark.validation
 def test_3d_dfsph_dam_break_surges():
     """Coarse 3D check (a/10, 2000 particles). Measured at T = 2: Z = 2.65 (Martin & Moyce 2.29 at T = 2.0: +16 %,
     the 2D lead), mean / max density error 0.09 % / 1.2 %."""

@@ -6,6 +6,8 @@ import pytest
 
 from water_sim.surfaces import dispersion
 
+pytestmark = pytest.mark.validation
+
 # Phase speed c = sqrt(g/k tanh kh) (m/s), docs/references.md table (computed, g = 9.81), quoted to 4 digits.
 PHASE_SPEED_TABLE = [  # (wavelength m, depth m, c m/s)
     (10, 1, 2.949), (50, 1, 3.124), (100, 1, 3.130),

@@ -12,6 +12,8 @@ from water_sim.surfaces.fft_ocean import FFTOcean
 from water_sim.surfaces.lattice import lattice_variances
 from water_sim.surfaces.sea_state import SeaState
 
+pytestmark = pytest.mark.unit
+
 
 def single_wave(n, patch, m, amplitude, depth=math.inf, choppiness=0.0, phase=0.3):
     """Ocean holding one wave A cos(k x - w t + phase) with k = 2 pi m / L along +x."""

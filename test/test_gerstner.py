@@ -9,6 +9,8 @@ from water_sim.surfaces.lattice import WaveComponents, draw_components
 from water_sim.surfaces.sea_state import SeaState
 from water_sim.surfaces.wave_sum import GerstnerWaves, gerstner_steepness
 
+pytestmark = pytest.mark.unit
+
 
 def one_wave(patch, m, amplitude, depth=math.inf, n=64, phase=0.4):
     k = 2 * math.pi * m / patch

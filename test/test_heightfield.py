@@ -8,6 +8,8 @@ import pytest
 from water_sim.constants import GRAVITY
 from water_sim.surfaces.heightfield import DEFAULT_CFL, MAX_STEPS_PER_CALL, HeightField
 
+pytestmark = pytest.mark.unit
+
 
 def _state(hf):
     return hf.height.copy(), hf.velocity.copy(), hf.t, hf.steps_taken

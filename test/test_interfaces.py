@@ -12,13 +12,15 @@ import time
 import uuid
 
 import pytest
-
 import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
+
 from water_sim_interfaces.srv import Disturb, RemoveBody, SampleSurface, SpawnBody
 
-DOMAIN_ID = '98'  # of its own (ocean_node tests use 10-87, the node benchmark 93), so parallel runs and other tests do not see this traffic
+# A domain of its own (ocean_node tests use 10-87, the node benchmark 93), so parallel runs and other tests do not
+# see this traffic.
+DOMAIN_ID = '98'
 ROS_ENV = {'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST', 'ROS_DOMAIN_ID': DOMAIN_ID}
 
 # rclpy imports lark, which imports the deprecated sre_constants / sre_parse (upstream, harmless).
@@ -51,6 +53,7 @@ EXPECTED_FIELDS = {
 }
 
 
+@pytest.mark.unit
 @pytest.mark.parametrize('srv', list(EXPECTED_FIELDS), ids=lambda s: s.__name__)
 def test_fields_and_types(srv):
     request_fields, response_fields = EXPECTED_FIELDS[srv]
@@ -58,6 +61,7 @@ def test_fields_and_types(srv):
     assert srv.Response.get_fields_and_field_types() == response_fields
 
 
+@pytest.mark.unit
 def test_defaults():
     req = SampleSurface.Request()
     assert (req.stamp.sec, req.stamp.nanosec) == (0, 0)  # zero stamp = "now"
@@ -150,6 +154,7 @@ def echo_server(tmp_path, ros_env):
             proc.stdout.close()
 
 
+@pytest.mark.ros
 def test_sample_surface_round_trip(echo_server):
     context = Context()  # own context: leaves rclpy's default context to other tests
     rclpy.init(context=context, domain_id=int(DOMAIN_ID))

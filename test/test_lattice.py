@@ -7,6 +7,8 @@ import pytest
 from water_sim.surfaces import lattice
 from water_sim.surfaces.sea_state import SeaState
 
+pytestmark = pytest.mark.unit
+
 MASK = (1 << 64) - 1
 
 

@@ -6,14 +6,13 @@ import time
 
 import numpy as np
 import pytest
-from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import GetParameters, SetParameters, SetParametersAtomically
 from sensor_msgs.msg import Image
-from water_sim_interfaces.srv import SampleSurface
 
-from ros_harness import Client, Latest, NodeProcess, START_TIMEOUT
+from ros_harness import Latest, Launcher, ros_parameter, wait_for
 from water_sim.ros import messages
 from water_sim.surfaces.ocean import OceanConfig, build_ocean
+from water_sim_interfaces.srv import SampleSurface
 
 pytestmark = [pytest.mark.ros,
               pytest.mark.filterwarnings("ignore:module 'sre_(constants|parse)' is deprecated:DeprecationWarning")]
@@ -23,34 +22,10 @@ DOMAIN_BASE = 100 + (os.getpid() % 8) * 10   # a block of its own (test_ocean_no
 
 @pytest.fixture
 def launch(tmp_path):
-    started = []
-
-    def _launch(offset, *ros_args):
-        node = NodeProcess(DOMAIN_BASE + offset, *ros_args, log_path=tmp_path / f"node_{len(started)}.log")
-        client = Client(DOMAIN_BASE + offset)
-        started.append((node, client))
-        return node, client
-
-    yield _launch
-    for node, client in started:
-        client.close()
-        node.stop()
-
-
-def wait_for(client, node, latest, count=1, timeout=START_TIMEOUT):
-    ok = client.spin_until(lambda: len(latest.messages) >= count or not node.alive(), timeout)
-    assert node.alive(), node.log()
-    assert ok, f"no message in {timeout} s\n{node.log()}"
-
-
-def ros_parameter(name, value):
-    if isinstance(value, bool):
-        pv = ParameterValue(type=ParameterType.PARAMETER_BOOL, bool_value=value)
-    elif isinstance(value, int):
-        pv = ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=value)
-    else:
-        pv = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=float(value))
-    return Parameter(name=name, value=pv)
+    """launch(offset, *ros_args) -> (node process, client) on this file's domain block; torn down after."""
+    launcher = Launcher(tmp_path)
+    yield lambda offset, *args: launcher(DOMAIN_BASE + offset, *args)
+    launcher.close()
 
 
 def sample_request(surface, x, y, stamp=0.0):
@@ -136,7 +111,7 @@ def test_switching_the_pool_while_querying_it_never_breaks_the_node(launch):
         queries = [sample.call_async(sample_request("pool", [1.0], [1.0])) for _ in range(5)]
         switch = params.call_async(SetParameters.Request(parameters=[ros_parameter("pool.enabled", k % 2 == 1)]))
         pending = queries + [switch]
-        assert client.spin_until(lambda: all(f.done() for f in pending), 60.0), node.log()
+        assert client.spin_until(lambda pending=pending: all(f.done() for f in pending), 60.0), node.log()
         answers += [f.result() for f in queries]
         results += switch.result().results
     assert all(r.successful for r in results), [r.reason for r in results if not r.successful]

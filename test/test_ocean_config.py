@@ -8,6 +8,8 @@ from water_sim.surfaces.ocean import OCEAN_MODELS, OceanConfig, build_ocean
 from water_sim.surfaces.sea_state import SPECTRA, SeaState
 from water_sim.surfaces.spreading import SPREADINGS
 
+pytestmark = pytest.mark.unit
+
 
 @pytest.mark.parametrize("model", OCEAN_MODELS.names())
 def test_every_model_answers_grid_sample_and_height_map(model):

@@ -7,22 +7,21 @@ import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import MapMetaData
-from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Image, PointCloud2, PointField
 from std_srvs.srv import SetBool, Trigger
-from water_sim_interfaces.srv import Disturb, SampleSurface
 
-from ros_harness import Client, Latest, NodeProcess, START_TIMEOUT
+from ros_harness import START_TIMEOUT, Latest, Launcher, ros_parameter, wait_for
 from water_sim.ros import messages
 from water_sim.ros.ocean_node import MAX_SERVICE_POINTS
 from water_sim.surfaces.ocean import OceanConfig, build_ocean
 from water_sim.surfaces.sea_state import SeaState
+from water_sim_interfaces.srv import Disturb, SampleSurface
 
-pytestmark = pytest.mark.filterwarnings(
-    "ignore:module 'sre_(constants|parse)' is deprecated:DeprecationWarning")
+pytestmark = [pytest.mark.ros, pytest.mark.filterwarnings(
+    "ignore:module 'sre_(constants|parse)' is deprecated:DeprecationWarning")]
 
 # Domain ids of their own: a block of 10 chosen by process id, so two test runs on one machine rarely meet.
 DOMAIN_BASE = 10 + (os.getpid() % 8) * 10
@@ -39,36 +38,13 @@ BEST_EFFORT = QoSProfile(depth=5, reliability=ReliabilityPolicy.BEST_EFFORT)
 @pytest.fixture
 def launch(tmp_path):
     """launch(domain, *ros_args) -> (node process, client); both torn down after the test."""
-    started = []
-
-    def _launch(domain_id, *ros_args):
-        node = NodeProcess(domain_id, *ros_args, log_path=tmp_path / f"ocean_node_{len(started)}.log")
-        client = Client(domain_id)
-        started.append((node, client))
-        return node, client
-
-    yield _launch
-    for node, client in started:
-        client.close()
-        node.stop()
-
-
-def wait_for(client, node, latest, count=1, timeout=START_TIMEOUT):
-    ok = client.spin_until(lambda: len(latest.messages) >= count or not node.alive(), timeout)
-    assert node.alive(), node.log()
-    assert ok, f"no message in {timeout} s\n{node.log()}"
+    launcher = Launcher(tmp_path)
+    yield launcher
+    launcher.close()
 
 
 def set_parameters(client, service, **values):
-    request = SetParameters.Request()
-    for name, value in values.items():
-        if isinstance(value, str):
-            pv = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value)
-        elif isinstance(value, int):
-            pv = ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=value)
-        else:
-            pv = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=float(value))
-        request.parameters.append(Parameter(name=name, value=pv))
+    request = SetParameters.Request(parameters=[ros_parameter(name, value) for name, value in values.items()])
     return client.call(service, request).results
 
 
@@ -314,6 +290,7 @@ def test_pool_topics_disturbance_and_queries(launch):
 
 def test_floating_bodies_spawn_float_and_are_removed(launch):
     from geometry_msgs.msg import PoseArray
+
     from water_sim_interfaces.srv import RemoveBody, SpawnBody
     node, client = launch(domain(9), "-p", "ocean.grid_size:=32", "-p", "ocean.patch_size:=64.0",
                           "-p", "pool.enabled:=true", "-p", "pool.size_x:=4.0", "-p", "pool.size_y:=4.0",

@@ -6,9 +6,18 @@ import numpy as np
 import pytest
 
 from water_sim.constants import WATER_REFRACTIVE_INDEX as N
-from water_sim.optics import (ReceiverGrid, caustics_from_grid, caustics_on_plane, reflectance, reflectance_sp,
-                              refract, transmittance)
+from water_sim.optics import (
+    ReceiverGrid,
+    caustics_from_grid,
+    caustics_on_plane,
+    reflectance,
+    reflectance_sp,
+    refract,
+    transmittance,
+)
 from water_sim.surfaces.ocean import OceanConfig, build_ocean
+
+pytestmark = pytest.mark.unit
 
 
 # --- Fresnel ---------------------------------------------------------------------------------------------------

@@ -5,6 +5,8 @@ import pytest
 from water_sim.surfaces.ocean import OceanConfig, build_ocean
 from water_sim.world import POOL_SAMPLE_WINDOW, RippleConfig, World
 
+pytestmark = pytest.mark.unit
+
 OCEAN = OceanConfig(grid_size=64, patch_size=128.0, choppiness=0.0, seed=4)
 RIPPLES = RippleConfig(extent=40.0, depth=2.0)
 

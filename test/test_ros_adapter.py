@@ -2,11 +2,11 @@
 import pytest
 from rcl_interfaces.msg import ParameterType
 from std_srvs.srv import Trigger
-from water_sim_interfaces.srv import SpawnBody
 
 from water_sim.config import groups
 from water_sim.ros.ocean_node import guarded_service
 from water_sim.ros.parameters import descriptor
+from water_sim_interfaces.srv import SpawnBody
 
 pytestmark = pytest.mark.unit
 

@@ -67,6 +67,7 @@ def recording(tmp_path_factory):
     return path, read_recording(path), run.stderr
 
 
+@pytest.mark.validation
 def test_cli_writes_every_entity_with_its_shape_and_frame_count(recording):
     path, rec, log = recording
     values = load_parameter_file(CONFIG)
@@ -113,6 +114,7 @@ def test_cli_writes_every_entity_with_its_shape_and_frame_count(recording):
     assert "sim_time" in log and "frames/s" in log   # progress is reported while it runs
 
 
+@pytest.mark.validation
 def test_recorded_surfaces_are_the_library_models(recording):
     """The last logged pool and ocean vertices equal the same scene stepped in this process. Tolerance 1e-5 m:
     FFTW picks its plans by measurement in each process, so the ocean differs by float32 round-off (5e-7 m seen);
@@ -130,6 +132,7 @@ def test_recorded_surfaces_are_the_library_models(recording):
     np.testing.assert_allclose(particles, frame.sph.positions, rtol=0, atol=1e-4)
 
 
+@pytest.mark.validation
 def test_the_scene_shows_caustics_and_dropped_bodies(recording):
     """Physics visible in the recording: the pool floor is lit non-uniformly once the water moves (a flat pool
     lights it uniformly; see test_optics for the irradiance itself), and the crate dropped at t = 0.5 s from
@@ -141,6 +144,7 @@ def test_the_scene_shows_caustics_and_dropped_bodies(recording):
     assert -0.3 < crate_z < 0.3
 
 
+@pytest.mark.unit
 def test_script_applies_each_event_once_at_its_time_and_reports_refusals():
     scene = TestScene(build_scene(default_config()).world)
     scene.script = SceneScript((ScriptEvent(0.2, "disturb", dict(target="pool", x=155.0, y=0.0, radius=0.3,
@@ -157,6 +161,7 @@ def test_script_applies_each_event_once_at_its_time_and_reports_refusals():
     assert len(scene.log) == 2
 
 
+@pytest.mark.unit
 def test_parameter_files_are_checked_like_ros_parameters(tmp_path):
     good = load_parameter_file(CONFIG)
     assert good["scene.script"] is True and good["sph.obstacle_width"] == 0.05
@@ -168,6 +173,7 @@ def test_parameter_files_are_checked_like_ros_parameters(tmp_path):
             load_parameter_file(bad)
 
 
+@pytest.mark.unit
 def test_cli_refuses_to_run_without_a_sink():
     run = subprocess.run([sys.executable, "-m", "water_sim.scene", "--duration", "1"], capture_output=True,
                          text=True, timeout=120, cwd=REPO)
@@ -187,6 +193,7 @@ def _water_fraction(png: bytes) -> float:
     return float(water.mean())
 
 
+@pytest.mark.render
 @pytest.mark.parametrize("view", WATER_VIEWS)
 def test_headless_render_shows_water(recording, view):
     """The native viewer (software Vulkan, mesa-vulkan-drivers, installed by scripts/test.sh) renders the saved
@@ -199,14 +206,15 @@ def test_headless_render_shows_water(recording, view):
     assert _water_fraction(png) > 0.12, view
 
 
+@pytest.mark.ros
 def test_node_logs_the_scene_and_refuses_runtime_rerun_changes(tmp_path):
     """ocean_node with config/test_scene.yaml and rerun.mode save: the file holds the node's scene, including
     a disturbance and a body a user sends over ROS; rerun.mode cannot change at runtime."""
     from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
     from rcl_interfaces.srv import SetParameters
-    from water_sim_interfaces.srv import Disturb, SpawnBody
 
-    from ros_harness import Client, NodeProcess, START_TIMEOUT
+    from ros_harness import START_TIMEOUT, Client, NodeProcess
+    from water_sim_interfaces.srv import Disturb, SpawnBody
     path = tmp_path / "node.rrd"
     node = NodeProcess(94, "--params-file", str(CONFIG), "-p", "rerun.mode:=save", "-p", f"rerun.path:={path}",
                        "-p", "ocean.grid_size:=64", "-p", "ocean.patch_size:=128.0",
@@ -238,9 +246,11 @@ def test_node_logs_the_scene_and_refuses_runtime_rerun_changes(tmp_path):
     assert "/world/sph/particles" in rec and "/world/floor/pool" in rec
 
 
+@pytest.mark.unit
 def test_cli_serve_prints_the_url_keeps_serving_and_stops_on_ctrl_c():
     """--serve: a bounded gRPC server (memory limit) whose URL is printed; it serves after the scene until SIGINT."""
     import socket
+
     from water_sim.viz.screenshot import free_port
     port = free_port()
     proc = subprocess.Popen([sys.executable, "-m", "water_sim.scene", "--duration", "0.5", "--fps", "4", "--serve",
@@ -269,6 +279,7 @@ def test_cli_serve_prints_the_url_keeps_serving_and_stops_on_ctrl_c():
             proc.wait()
 
 
+@pytest.mark.unit
 def test_cli_connect_refuses_without_a_viewer():
     """--connect with nothing listening would queue the whole recording in memory: refused with the reason."""
     from water_sim.viz.screenshot import free_port

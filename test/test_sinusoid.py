@@ -8,6 +8,8 @@ from water_sim.surfaces.lattice import WaveComponents, draw_components
 from water_sim.surfaces.sea_state import SeaState
 from water_sim.surfaces.wave_sum import SinusoidSum, sharpened_harmonics
 
+pytestmark = pytest.mark.unit
+
 
 def test_sharpened_crest_matches_finch_formula():
     patch = 80.0

@@ -7,6 +7,8 @@ import pytest
 
 from water_sim.surfaces import spectra
 
+pytestmark = pytest.mark.validation
+
 OMEGA = np.linspace(1e-3, 40.0, 400_001)  # rad/s; fine enough that the trapezoid error is < 1e-6 of m0
 
 

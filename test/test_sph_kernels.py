@@ -6,6 +6,8 @@ import pytest
 
 from water_sim.particles import kernels as K
 
+pytestmark = pytest.mark.unit
+
 H = 0.037
 
 

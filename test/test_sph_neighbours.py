@@ -4,6 +4,8 @@ import pytest
 
 from water_sim.particles.neighbours import GridSpec, build, neighbour_pairs
 
+pytestmark = pytest.mark.unit
+
 
 def _brute(points, h):
     p = np.asarray(points, np.float32)

@@ -25,6 +25,7 @@ def settled_tank():
     return f, acc / len(times)
 
 
+@pytest.mark.validation
 def test_hydrostatic_pressure(settled_tank):
     f, p = settled_tank
     z = f.positions[:, 2].astype(np.float64)
@@ -41,6 +42,7 @@ def test_hydrostatic_pressure(settled_tank):
     assert slope == pytest.approx(9810.0, rel=0.05)
 
 
+@pytest.mark.validation
 def test_hydrostatic_density_error(settled_tank):
     f, _ = settled_tank
     mean, worst = f.density_error()
@@ -54,6 +56,7 @@ def test_hydrostatic_density_error(settled_tank):
     assert np.all(np.isfinite(pos)) and pos[:, 2].min() > 0.0 and pos[:, 0].min() > 0.0 and pos[:, 0].max() < 0.4
 
 
+@pytest.mark.unit
 def test_momentum_conserved_without_walls():
     """A free 2D blob in zero gravity with random velocities: every pair force is bitwise antisymmetric (same
     float32 operations on x_ij = -x_ji), so total momentum changes only by the float32 rounding of the per-particle
@@ -75,6 +78,7 @@ def test_momentum_conserved_without_walls():
     assert np.abs(s.v).max() > 0.05   # it did move
 
 
+@pytest.mark.unit
 def test_isolated_particle_feels_only_gravity_and_eos_clamps():
     s = WCSPH(np.array([[0.5, 0.5]]), np.zeros((0, 2)), 2, 0.01, (1.0, 1.0), v_max_expected=1.0)
     s.step(1e-4)
@@ -83,6 +87,7 @@ def test_isolated_particle_feels_only_gravity_and_eos_clamps():
     assert s.v[1, 0] == pytest.approx(-9.81e-4, rel=1e-5) and s.v[0, 0] == 0.0
 
 
+@pytest.mark.unit
 def test_speed_of_sound_and_time_step():
     f = ParticleFluid(SPHConfig(solver="wcsph", **TANK))
     s = f.solver
@@ -92,6 +97,7 @@ def test_speed_of_sound_and_time_step():
     assert s.stable_dt(5.0, 0.0) == pytest.approx(0.4 * s.h / (s.c + 5.0))
 
 
+@pytest.mark.unit
 def test_blow_up_guard_restores_and_stops():
     f = ParticleFluid(SPHConfig(solver="wcsph", **TANK))
     f.advance_to(0.01)
@@ -106,6 +112,7 @@ def test_blow_up_guard_restores_and_stops():
     assert f.failed is None and f.t == 0.0
 
 
+@pytest.mark.unit
 def test_advance_to_reports_lag_instead_of_skipping():
     f = ParticleFluid(SPHConfig(solver="wcsph", **TANK))
     n = f.advance_to(0.1, max_steps=10)
@@ -120,6 +127,7 @@ def test_advance_to_reports_lag_instead_of_skipping():
         f.advance_to(float("nan"))
 
 
+@pytest.mark.unit
 def test_disturb():
     f = ParticleFluid(SPHConfig(solver="wcsph", origin=(1.0, 2.0, -0.5), **TANK))
     assert np.allclose(f.positions[:, 1], 2.0)
@@ -134,6 +142,7 @@ def test_disturb():
             f.disturb(*bad)
 
 
+@pytest.mark.unit
 @pytest.mark.parametrize("kwargs", [
     dict(scene="pool"), dict(solver="sph"), dict(dimensions=4), dict(particle_spacing=0.0),
     dict(particle_spacing=float("nan")), dict(particle_spacing=0.5), dict(column_height=0.7),
@@ -147,11 +156,13 @@ def test_bad_configs_refused(kwargs):
         SPHConfig(**kwargs)
 
 
+@pytest.mark.unit
 def test_config_type_checked():
     with pytest.raises(TypeError):
         ParticleFluid({"scene": "tank"})
 
 
+@pytest.mark.unit
 def test_3d_tank_and_obstacle_run():
     f = ParticleFluid(SPHConfig(dimensions=3, scene="tank", particle_spacing=0.025, column_height=0.15,
                                 tank_length=0.3, tank_height=0.3, tank_width=0.2,
@@ -163,6 +174,7 @@ def test_3d_tank_and_obstacle_run():
     assert f.failed is None and f.density_error()[1] < 0.03
 
 
+@pytest.mark.validation
 def test_pbf_tank_at_rest_keeps_density_error_at_real_time_settings():
     """PBF at its default (real-time) settings: 1/60 s frames, 8 substeps, 3 Jacobi iterations. The mean
     compression stays <= 1 %; single particles (the bottom layer, where Jacobi propagates the column's weight
@@ -183,6 +195,7 @@ def test_pbf_tank_at_rest_keeps_density_error_at_real_time_settings():
     assert z.min() > 0.0 and abs(np.quantile(z, 0.99) - 0.29) < 0.02    # the surface stays where it was
 
 
+@pytest.mark.validation
 def test_lennard_jones_tank_settles():
     f = ParticleFluid(SPHConfig(solver="lennard_jones", **TANK))
     f.advance_to(0.3)
@@ -196,6 +209,7 @@ def test_lennard_jones_tank_settles():
     assert 0.2 < top2 < 0.31
 
 
+@pytest.mark.unit
 @pytest.mark.parametrize("solver", ["wcsph", "pbf", "lennard_jones"])
 def test_drop_scene_runs(solver):
     f = ParticleFluid(SPHConfig(scene="drop", solver=solver, particle_spacing=0.01, tank_length=0.6,
@@ -205,6 +219,7 @@ def test_drop_scene_runs(solver):
     assert f.failed is None and f.positions[:, 2].max() < z0 and np.all(np.isfinite(f.velocities))
 
 
+@pytest.mark.validation
 def test_sph_bench_rows():
     from water_sim.bench import sph
     rows = list(sph.run(repeats=1, sizes=[2000]))
@@ -216,6 +231,7 @@ def test_sph_bench_rows():
     assert all('"real_time_factor"' in r.as_json() for r in rows[3:])
 
 
+@pytest.mark.unit
 def test_pbf_never_takes_a_sliver_step():
     f = ParticleFluid(SPHConfig(solver="pbf", **TANK))
     dt = f.config.solver_settings.frame_dt / f.config.solver_settings.substeps

@@ -8,6 +8,8 @@ from scipy.integrate import quad
 
 from water_sim.surfaces import spreading
 
+pytestmark = pytest.mark.validation
+
 THETA = np.linspace(-math.pi, math.pi, 200_001)
 
 

@@ -7,6 +7,8 @@ import pytest
 from water_sim.surfaces.ocean import OceanConfig
 from water_sim.world import POOL_SAMPLE_WINDOW, PoolConfig, World
 
+pytestmark = pytest.mark.unit
+
 SMALL_OCEAN = OceanConfig(grid_size=32, patch_size=64.0)
 SMALL_POOL = PoolConfig(size_x=4.0, size_y=2.0, resolution=0.05, depth=0.5, damping=0.0, origin=(10.0, -1.0))
 

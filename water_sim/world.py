@@ -15,8 +15,8 @@ import numpy as np
 
 from water_sim.config.schema import check_settings, setting
 from water_sim.particles.fluid import ParticleFluid
-from water_sim.scene_clock import SceneClock
 from water_sim.particles.scenes import SPHConfig
+from water_sim.scene_clock import SceneClock
 from water_sim.surfaces.base import PatchGeometry, SurfaceGrid, SurfaceSample, validate_points, validate_time
 from water_sim.surfaces.bodies import BodySystem, RigidBody
 from water_sim.surfaces.heightfield import HeightField

@@ -31,13 +31,13 @@ def _result(bench, n, median, repeats, note="", **extra) -> BenchResult:
 
 def run(repeats: int | None = None, sizes=None):
     import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray
     from rclpy.context import Context
     from rclpy.executors import SingleThreadedExecutor
-    from diagnostic_msgs.msg import DiagnosticArray
     from sensor_msgs.msg import Image, PointCloud2
-    from water_sim_interfaces.srv import SampleSurface
 
     from water_sim.ros import messages
+    from water_sim_interfaces.srv import SampleSurface
 
     cases = [c for c in CASES if not sizes or c[0] in sizes]
     executable = Path(sys.executable).with_name("ocean_node")

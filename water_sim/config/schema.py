@@ -21,6 +21,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+
 import yaml
 
 from water_sim.registry import Registry
@@ -120,8 +121,8 @@ class Parameter:
                 return word
         if not self.choices and isinstance(value, (int, float)) and not isinstance(value, bool):
             return str(value)          # a free-text value YAML read as a number: frame_id 1
-        raise ValueError(f"{self.name} must be a string{' (one of ' + ', '.join(self.words) + ')' if self.words else ''}"
-                         f", got {value!r} (quote it in YAML)")
+        one_of = f" (one of {', '.join(self.words)})" if self.words else ""
+        raise ValueError(f"{self.name} must be a string{one_of}, got {value!r} (quote it in YAML)")
 
     def _off_text(self) -> str:
         return "" if self.setting.off is _UNSET else f" or {self.setting.off!r}"

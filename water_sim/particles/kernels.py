@@ -22,6 +22,8 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
+from water_sim.jit import serial_twin
+
 JIT = dict(cache=True, fastmath=True, error_model="numpy", nogil=True)
 """numba options of every particle kernel (docs/performance.md, section numba traps: error_model='numpy' lets
 divisions vectorise)."""
@@ -37,7 +39,7 @@ def pick(kernel, n: int):
         return kernel
     ser = _SERIAL.get(kernel)
     if ser is None:
-        ser = _SERIAL[kernel] = nb.njit(**JIT)(kernel.py_func)
+        ser = _SERIAL[kernel] = nb.njit(**JIT)(serial_twin(kernel.py_func))
     return ser
 
 

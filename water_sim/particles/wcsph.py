@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import math
 import time
-
 from dataclasses import dataclass
 
 import numba as nb
@@ -34,10 +33,18 @@ import numpy as np
 
 from water_sim.config.schema import check_settings, setting
 from water_sim.constants import GRAVITY, WATER_DENSITY
+from water_sim.jit import serial_twin
 from water_sim.particles.boundaries import make_boundary
 from water_sim.particles.kernels import JIT, PARALLEL_FROM, constants, pick, poly6, spiky_grad_over_r
-from water_sim.particles.neighbours import (TABLE_CAP, GridSpec, cell_indices, counting_sort, gather_rows,
-                                            neighbour_tables, pair)
+from water_sim.particles.neighbours import (
+    TABLE_CAP,
+    GridSpec,
+    cell_indices,
+    counting_sort,
+    gather_rows,
+    neighbour_tables,
+    pair,
+)
 
 SUPPORT_FACTOR = 2.0
 """Kernel support h = SUPPORT_FACTOR x particle spacing."""
@@ -208,7 +215,7 @@ def _max_speed2(v):
     return m
 
 
-_max_speed2_serial = nb.njit(cache=True, error_model="numpy")(_max_speed2.py_func)
+_max_speed2_serial = nb.njit(cache=True, error_model="numpy")(serial_twin(_max_speed2.py_func))
 
 
 @nb.njit(parallel=True, **JIT)

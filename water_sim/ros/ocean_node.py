@@ -27,13 +27,13 @@ from rclpy.parameter import Parameter as RosParameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image, PointCloud2
 from std_srvs.srv import SetBool, Trigger
-from water_sim_interfaces.srv import Disturb, RemoveBody, SampleSurface, SpawnBody
 
 from water_sim.config import groups
 from water_sim.ros import messages
 from water_sim.ros.parameters import descriptor
 from water_sim.scene import SceneScript, default_script, scene_frame
 from water_sim.world import OceanSnapshot, PoolSnapshot
+from water_sim_interfaces.srv import Disturb, RemoveBody, SampleSurface, SpawnBody
 
 MAX_SERVICE_POINTS = 1_000_000
 """sample_surface refuses larger requests (16 MB in, 56 MB out): a guard against absurd sizes."""
@@ -167,7 +167,7 @@ class OceanNode(Node):
         mode = self._values["rerun.mode"]
         if mode == "off":
             return None
-        from water_sim.viz.rerun_scene import RerunScene   # rerun is imported only when used
+        from water_sim.viz.rerun_scene import RerunScene  # rerun is imported only when used
         logger, url = RerunScene.open(save=self._values["rerun.path"] if mode == "save" else None,
                                       serve=mode == "serve", memory_limit=self._values["rerun.memory_limit"],
                                       connect=self._values["rerun.url"] if mode == "connect" else None,

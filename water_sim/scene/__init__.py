@@ -89,7 +89,8 @@ def default_script(world: World) -> tuple[ScriptEvent, ...]:
         cfg = world.sph_config
         events += [ScriptEvent(SPH_REPEAT_S * k, "restart_sph", {}) for k in range(1, 20)]
         events.append(ScriptEvent(4.0, "disturb", dict(
-            target=SPH, x=cfg.origin[0] + 0.8 * cfg.tank_length, y=cfg.origin[1] + 0.5 * (cfg.tank_width if cfg.dimensions == 3 else 0.0),
+            target=SPH, x=cfg.origin[0] + 0.8 * cfg.tank_length,
+            y=cfg.origin[1] + 0.5 * (cfg.tank_width if cfg.dimensions == 3 else 0.0),
             radius=0.1 * cfg.tank_length, strength=1.0)))
     return tuple(sorted(events, key=lambda e: e.t))
 

@@ -27,10 +27,16 @@ from water_sim.surfaces._fastmath import sincos
 from water_sim.surfaces.base import PatchGeometry, SurfaceGrid, validate_time
 from water_sim.surfaces.dispersion import angular_frequency, check_depth, orbit_ratio
 from water_sim.surfaces.interpolation import bspline_transfer, interpolate_bspline, invert_spline_sheet
-from water_sim.surfaces.lattice import (check_patch, lattice_gaussian_pairs, lattice_indices,
-                                        lattice_variances)
-from water_sim.surfaces.procedural import (NEWTON_ITERATIONS, NEWTON_TOLERANCE, PACKED_PLANES, PARALLEL_FROM_N,
-                                           LagrangianState, ProceduralSurface, compile_serial_and_parallel)
+from water_sim.surfaces.lattice import check_patch, lattice_gaussian_pairs, lattice_indices, lattice_variances
+from water_sim.surfaces.procedural import (
+    NEWTON_ITERATIONS,
+    NEWTON_TOLERANCE,
+    PACKED_PLANES,
+    PARALLEL_FROM_N,
+    LagrangianState,
+    ProceduralSurface,
+    compile_serial_and_parallel,
+)
 from water_sim.surfaces.sea_state import SeaState
 
 try:  # FFTW through pyfftw is 1.2-2.9x faster than numpy/scipy FFT here (docs/performance.md, section FFT ocean)

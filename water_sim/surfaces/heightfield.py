@@ -24,8 +24,15 @@ import numba as nb
 import numpy as np
 
 from water_sim.constants import GRAVITY, WATER_DENSITY
-from water_sim.surfaces.base import (PatchGeometry, SurfaceGrid, SurfaceSample, WaterSurface, validate_points,
-                                     validate_time)
+from water_sim.jit import serial_twin
+from water_sim.surfaces.base import (
+    PatchGeometry,
+    SurfaceGrid,
+    SurfaceSample,
+    WaterSurface,
+    validate_points,
+    validate_time,
+)
 
 MAX_CELLS_PER_SIDE = 4096
 MAX_STEPS_PER_CALL = 100_000
@@ -168,7 +175,7 @@ def _steps(u, v, wx, wy, wet, wet_cells, k, dt, damp, mur, absorb, n_steps, firs
 
 
 _OPTIONS = dict(cache=True, fastmath=True, error_model="numpy", nogil=True)
-_STEPS = (nb.njit(**_OPTIONS)(_steps), nb.njit(parallel=True, **_OPTIONS)(_steps))
+_STEPS = (nb.njit(**_OPTIONS)(serial_twin(_steps)), nb.njit(parallel=True, **_OPTIONS)(_steps))
 
 
 @nb.njit(inline="always", **_OPTIONS)

@@ -7,16 +7,22 @@ same one whose sign marks folds, and Newton converges quadratically where the su
 """
 from __future__ import annotations
 
+import math
 from abc import abstractmethod
 from dataclasses import dataclass
-
-import math
 
 import numba as nb
 import numpy as np
 
-from water_sim.surfaces.base import (PatchGeometry, SurfaceGrid, SurfaceSample, WaterSurface,
-                                     validate_points, validate_time)
+from water_sim.jit import serial_twin
+from water_sim.surfaces.base import (
+    PatchGeometry,
+    SurfaceGrid,
+    SurfaceSample,
+    WaterSurface,
+    validate_points,
+    validate_time,
+)
 
 FIELD_NAMES = ("h", "dx", "dy", "hx", "hy", "dxx", "dyy", "dxy")
 """The 8 grid fields of a sheet: height, horizontal displacement, height slopes, displacement derivatives."""
@@ -66,7 +72,7 @@ def compile_serial_and_parallel(kernel):
     """(serial, parallel) numba versions of a kernel: a parallel region costs ~50 us with OMP_WAIT_POLICY=PASSIVE,
     which pays only from N = 512 on."""
     options = dict(cache=True, fastmath=True, error_model="numpy", nogil=True)
-    return nb.njit(**options)(kernel), nb.njit(parallel=True, **options)(kernel)
+    return nb.njit(**options)(serial_twin(kernel)), nb.njit(parallel=True, **options)(kernel)
 
 
 def _displaced_sheet(packed, lam, xs, ys, out):

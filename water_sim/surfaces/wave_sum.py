@@ -17,8 +17,13 @@ from water_sim.surfaces._fastmath import sincos
 from water_sim.surfaces.base import PatchGeometry, SurfaceGrid, validate_time
 from water_sim.surfaces.dispersion import check_depth, orbit_ratio
 from water_sim.surfaces.lattice import WaveComponents
-from water_sim.surfaces.procedural import (FIELD_NAMES, PACKED_PLANES, LagrangianState, ProceduralSurface,
-                                           compile_serial_and_parallel)
+from water_sim.surfaces.procedural import (
+    FIELD_NAMES,
+    PACKED_PLANES,
+    LagrangianState,
+    ProceduralSurface,
+    compile_serial_and_parallel,
+)
 
 # Which FIELD_NAMES entries are sums of cosines and which of sines.
 COS_FIELDS = (0, 5, 6, 7)   # h, dxx, dyy, dxy

@@ -1,0 +1,20 @@
+"""Every test carries exactly one kind marker (pytest.ini): unit, validation, ros or render.
+
+Checked at collection, before ``-m`` deselects anything, so a test that forgets its marker (or has two) fails
+every run, including ``pytest -m unit``."""
+import pytest
+
+KINDS = ("unit", "validation", "ros", "render")
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_collection_modifyitems(config, items):
+    bad = []
+    for item in items:
+        kinds = sorted({m.name for m in item.iter_markers() if m.name in KINDS})
+        if len(kinds) != 1:
+            bad.append(f"  {item.nodeid}: {', '.join(kinds) if kinds else 'no kind marker'}")
+    if bad:
+        raise pytest.UsageError(
+            f"each test needs exactly one of the markers {', '.join(KINDS)} (module pytestmark or a per-test "
+            f"@pytest.mark.<kind>, see pytest.ini); {len(bad)} do not:\n" + "\n".join(bad))
