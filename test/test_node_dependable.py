@@ -55,7 +55,9 @@ def test_a_refused_multi_part_change_leaves_the_ocean_and_the_parameters_as_they
     answer = client.call(sample, sample_request("ocean", x, y, t))
     assert answer.success, answer.message
     expected = build_ocean(OceanConfig()).sample(x, y, t).z
-    np.testing.assert_allclose(np.array(answer.z), expected, atol=1e-9)   # the same float64 model
+    # The same model, but its query reads float32 spline coefficients and its FFTs may run on other threads: the
+    # answers agree to ~1e-7 m (measured 6e-8 m at worst); a 20 m/s sea would differ by metres.
+    np.testing.assert_allclose(np.array(answer.z), expected, atol=1e-5)
     assert messages.seconds_from_stamp(answer.stamp) == pytest.approx(t, abs=1e-9)
     assert node.alive()
 

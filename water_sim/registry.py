@@ -34,7 +34,7 @@ class Registry:
         try:
             entry = self._entries[name]
         except (KeyError, TypeError):
-            raise ValueError(f"unknown {self.kind} {name!r}; known: {', '.join(self._entries)}") from None
+            raise self._unknown(name) from None
         if isinstance(entry, str):
             module, _, attribute = entry.partition(":")
             entry = getattr(importlib.import_module(module), attribute)
@@ -44,5 +44,8 @@ class Registry:
     def check(self, name: str) -> str:
         """``name`` if it is registered (without importing its entry), else ValueError."""
         if name not in self._entries:
-            raise ValueError(f"unknown {self.kind} {name!r}; known: {', '.join(self._entries)}")
+            raise self._unknown(name)
         return name
+
+    def _unknown(self, name) -> ValueError:
+        return ValueError(f"unknown {self.kind} {name!r}; known: {', '.join(self._entries)}")

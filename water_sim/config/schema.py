@@ -149,6 +149,11 @@ class Parameter:
         return low, s.high
 
 
+def _is_sentinel(s: Setting, value) -> bool:
+    """Whether a field value is the sentinel (None, inf) that the setting's ``off`` parameter value stands for."""
+    return s.off is not _UNSET and (value is None or (isinstance(value, float) and math.isinf(value)))
+
+
 def _number(value) -> str:
     return str(value) if isinstance(value, int) else f"{value:g}"
 
@@ -207,7 +212,7 @@ def _parameters(cls, group: Group, path: tuple[str, ...]) -> list[Parameter]:
                 out += [Parameter(group._name(*path, f"{f.name}_{c}"), float, float(v), s, group.runtime)
                         for c, v in zip(s.components, default)]
                 continue
-            if s.off is not _UNSET and (default is None or (isinstance(default, float) and math.isinf(default))):
+            if _is_sentinel(s, default):
                 default = s.off
             out.append(Parameter(group._name(*path, f.name), type(default), default, s, group.runtime))
     return out
@@ -237,7 +242,7 @@ def _field_value(f: dataclasses.Field, default, group: Group, path, values: dict
     if s.components:
         return tuple(_checked(group._name(*path, f"{f.name}_{c}"), float, float(v), s, group, values)
                      for c, v in zip(s.components, default))
-    sentinel = s.off is not _UNSET and (default is None or (isinstance(default, float) and math.isinf(default)))
+    sentinel = _is_sentinel(s, default)
     kind = type(s.off) if sentinel else type(default)
     value = _checked(group._name(*path, f.name), kind, s.off if sentinel else default, s, group, values)
     return default if sentinel and value == s.off else value
@@ -261,7 +266,7 @@ def _values_of(config, group: Group, path: tuple[str, ...]) -> dict:
             s: Setting = meta["setting"]
             if s.components:
                 out.update({group._name(*path, f"{f.name}_{c}"): float(v) for c, v in zip(s.components, value)})
-            elif s.off is not _UNSET and (value is None or (isinstance(value, float) and math.isinf(value))):
+            elif _is_sentinel(s, value):
                 out[group._name(*path, f.name)] = s.off
             else:
                 out[group._name(*path, f.name)] = value
@@ -283,7 +288,7 @@ def check_settings(config) -> None:
             for c, v in zip(s.components, value):
                 Parameter(f"{label}_{c}", float, 0.0, s, True).check(v)
             continue
-        if s.off is not _UNSET and (value is None or (isinstance(value, float) and math.isinf(value))):
+        if _is_sentinel(s, value):
             continue
         kind = type(s.off) if s.off is not _UNSET and f.default is None else type(f.default)
         if kind is float and isinstance(value, (int, float)) and not isinstance(value, bool):
