@@ -47,7 +47,7 @@ def test_a_refused_multi_part_change_leaves_the_ocean_and_the_parameters_as_they
         ros_parameter("ocean.wind_speed", 20.0), ros_parameter("sph.enabled", True),
         ros_parameter("sph.tank_length", 1000.0), ros_parameter("sph.tank_height", 1000.0)])
     result = client.call(atomic, request, timeout=120).result
-    assert not result.successful and "neighbour grid" in result.reason
+    assert not result.successful and "over limits.memory_mb" in result.reason   # the budget refuses it
     values = client.call(get, GetParameters.Request(names=["ocean.wind_speed", "sph.enabled"])).values
     assert values[0].double_value == 10.0 and values[1].bool_value is False
     # The running ocean is still the default one (U10 = 10 m/s): the library's model at the same time agrees.

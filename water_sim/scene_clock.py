@@ -1,6 +1,30 @@
-"""The clock of a simulated (stateful) water body: its own time 0 is the clock time of its first step, and pauses
-are not simulated. Used by the pool, the ripples and the particle fluid, so their stamps map the same way."""
+"""Time of the simulated (stateful) water bodies: the pool, the ripples, their floating bodies and the particle
+fluid.
+
+- ``SceneClock``: a body's own time 0 is the clock time of its first step, and pauses are not simulated, so their
+  stamps map the same way.
+- ``steps_at``: the one time-quantisation rule of every fixed-step model: the state for a requested time t is the
+  last step whose time is not after t (within TIME_RESOLUTION). Never rounded past itself, so a later request is
+  never "in the past" of the state a former one produced.
+"""
 from __future__ import annotations
+
+import math
+
+TIME_RESOLUTION = 1e-9
+"""s: ROS time is a whole number of nanoseconds; times closer than this are the same time (so t = n dt summed in
+float64, a few ulps off, is still n steps)."""
+
+
+def steps_at(t: float, dt: float) -> int:
+    """Number of whole fixed steps of ``dt`` that fit in ``t`` (>= 0): n with n dt <= t + TIME_RESOLUTION."""
+    return max(0, int(math.floor((t + TIME_RESOLUTION) / dt)))
+
+
+def check_not_before(t: float, current: float) -> None:
+    """Refuse a request for a time before the model's current time (by more than TIME_RESOLUTION)."""
+    if t < current - TIME_RESOLUTION:
+        raise ValueError(f"cannot go back in time: t = {t} < current {current}")
 
 
 class SceneClock:

@@ -16,7 +16,7 @@ import numpy as np
 from water_sim.config.schema import check_settings, setting
 from water_sim.particles.fluid import ParticleFluid
 from water_sim.particles.scenes import SPHConfig
-from water_sim.scene_clock import SceneClock
+from water_sim.scene_clock import TIME_RESOLUTION, SceneClock
 from water_sim.surfaces.base import PatchGeometry, SurfaceGrid, SurfaceSample, validate_points, validate_time
 from water_sim.surfaces.bodies import BodySystem, RigidBody
 from water_sim.surfaces.heightfield import HeightField
@@ -30,6 +30,13 @@ SPH = "sph"
 POOL_BOUNDARIES = ("reflect", "absorb")
 OCEAN_BODY_STEP = 0.05
 """s: step of the bodies floating on the ocean."""
+MAX_CLOCK_JUMP = 1.0
+"""s: a clock step forward larger than this between two ticks is not simulated: the simulated parts carry on from
+their state at the new time (as after a pause), instead of computing hours of steps in one tick."""
+MAX_SPH_LAG = 1.0
+"""s: when the particle fluid lags the clock by more than this it drops the lag (carries on at the clock's time)."""
+MAX_BODIES = 64
+"""Floating bodies in the whole world: each costs a surface sample per step (a hostile client cannot add more)."""
 POOL_SAMPLE_WINDOW = 0.1
 """s: the pool and the ripples are simulated, only their current state exists; an explicit query stamp must lie
 this close to it (farther from it the ocean is sampled without its ripples). No stamp means that state."""
@@ -171,6 +178,8 @@ class World:
         self._ocean_bodies_origin = 0.0
         self._body_surface: dict[int, tuple[str, int]] = {}   # world id -> (surface, id in that surface's system)
         self._next_body_id = 1
+        self._clock_seen: float | None = None   # the clock of the last follow_clock
+        self.clock_events = {"jumps_back": 0, "jumps_forward": 0, "sph_dropped_s": 0.0}
 
     # --- configuration --------------------------------------------------------------------------------
 
@@ -303,14 +312,42 @@ class World:
             if paused and self._paused_at is None:
                 self._paused_at = now
             elif not paused and self._paused_at is not None:
-                # The simulated bodies go on where they stopped.
-                parts, paused_for = self._parts, now - self._paused_at
-                parts.pool_clock.resume(paused_for)
-                parts.sph_clock.resume(paused_for)
-                if parts.ripples is not None:
-                    parts.ripples.clock.resume(paused_for)
+                self._shift_clocks(max(0.0, now - self._paused_at))   # the simulated bodies go on where they stopped
                 self._paused_at = None
-                self._latest = None
+
+    def follow_clock(self, now: float) -> str | None:
+        """Call once per tick with the clock. A jump back (a simulator reset) resets the simulated parts (as
+        ``reset``); a jump forward by more than MAX_CLOCK_JUMP is not simulated (they carry on from their state at
+        the new time); a stopped clock holds the state. Returns what was done, None when nothing was needed."""
+        now = validate_time(now)
+        last, self._clock_seen = self._clock_seen, now
+        if last is None:
+            return None
+        if now < last - TIME_RESOLUTION:
+            self.clock_events["jumps_back"] += 1
+            self.reset()
+            return (f"the clock went back from {last:.3f} s to {now:.3f} s: simulated parts reset to rest, bodies "
+                    f"removed")
+        if now - last > MAX_CLOCK_JUMP:
+            self.clock_events["jumps_forward"] += 1
+            with self._lock, self._step_lock, self._pool_lock, self._sph_lock:
+                self._shift_clocks(now - last)
+            return (f"the clock jumped forward by {now - last:.3f} s (> {MAX_CLOCK_JUMP:g} s): simulated parts carry "
+                    f"on from their state at the new time")
+        return None
+
+    def _shift_clocks(self, gap: float) -> None:
+        """(_lock, _step_lock, _pool_lock and _sph_lock held) The simulated parts skip ``gap`` seconds of the clock:
+        their own time does not advance over it. Bodies on the ocean keep their state and skip to the ocean's new
+        time (the ocean is a function of the clock, so they cannot lag it)."""
+        parts = self._parts
+        parts.pool_clock.resume(gap)
+        parts.sph_clock.resume(gap)
+        if parts.ripples is not None:
+            parts.ripples.clock.resume(gap)
+        if self._ocean_bodies is not None:
+            self._ocean_bodies.skip_to(self._ocean_bodies.t + gap)
+        self._latest = None
 
     def reset(self) -> str:
         """Back to the initial state: pool, ripples and particle fluid at rest, bodies removed (built first, then
@@ -376,6 +413,10 @@ class World:
             target = parts.sph_clock.target(now)
             if self._paused_at is None and target > fluid.t:
                 fluid.advance_to(target, max_wall_s=max_wall_s)
+                if fluid.behind_s > MAX_SPH_LAG and not fluid.failed:   # it cannot keep up: drop the lag
+                    self.clock_events["sph_dropped_s"] += fluid.behind_s
+                    parts.sph_clock.resume(fluid.behind_s)
+                    fluid.behind_s = 0.0
             return ParticleSnapshot(
                 t=parts.sph_clock.clock_time(fluid.t), positions=fluid.positions.astype(np.float32),
                 velocities=fluid.velocities.astype(np.float32), density=fluid.density.astype(np.float32),
@@ -398,6 +439,8 @@ class World:
         if shape == "sphere":
             size = size[:1]
         with self._lock:
+            if len(self._body_surface) >= MAX_BODIES:
+                raise ValueError(f"there are already {MAX_BODIES} bodies (the most the world takes); remove some")
             if surface == POOL:
                 with self._pool_lock:
                     if self._parts.pool_bodies is None:
@@ -481,6 +524,11 @@ class World:
                         raise ValueError(f"the pool is simulated: only its current state (t = {state_t:.3f} s) can "
                                          f"be sampled, not t = {t:.3f} s (leave the stamp zero for its current "
                                          f"state)")
+                    outside = int(x.size - np.count_nonzero(parts.pool.contains(x, y)))
+                    if outside:
+                        (x0, y0), (sx, sy) = parts.pool.geometry.origin, parts.pool.geometry.size
+                        raise ValueError(f"{outside} of {x.size} points lie outside the pool, which spans x "
+                                         f"{x0:g} .. {x0 + sx:g} m, y {y0:g} .. {y0 + sy:g} m")
                     return parts.pool.sample(x, y, parts.pool.t), state_t
         raise ValueError(f"unknown surface {surface!r}; known surfaces: {', '.join(self.surfaces)}")
 

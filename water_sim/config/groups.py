@@ -11,6 +11,7 @@ from pathlib import Path
 
 import yaml
 
+from water_sim import budget
 from water_sim.config.schema import Group, Parameter, check_settings, setting
 from water_sim.particles.scenes import SPHConfig
 from water_sim.scene import SceneConfig
@@ -38,6 +39,8 @@ class RerunConfig:
                         "rerun.memory_limit) or connect (to a viewer at rerun.url)", choices=RERUN_MODES,
                         aliases=(("none", "off"),))
     path: str = setting("water_sim_scene.rrd", "Recording file of rerun.mode save")
+    max_mb: float = setting(1024.0, "Size at which the recording file of rerun.mode save is closed (with its "
+                            "footer) and logging stops", unit="MiB", low=1.0, high=1_048_576.0)
     memory_limit: str = setting("512MiB", "Memory bound of rerun.mode serve (oldest data dropped)")
     url: str = setting("rerun+http://127.0.0.1:9876/proxy", "Viewer address of rerun.mode connect")
     rate: float = setting(10.0, "Frames per second logged to Rerun (node clock)", unit="Hz", low=0.1, high=60.0)
@@ -54,7 +57,8 @@ SPH = Group("sph", SPHConfig, optional=True, title="the SPH particle fluid; topi
 SCENE = Group("scene", SceneConfig, runtime=False, title="the test scene")
 RERUN = Group("rerun", RerunConfig, runtime=False, title="Rerun logging")
 PUBLISH = Group("", PublishConfig, title="publishing")
-GROUPS = (OCEAN, RIPPLES, POOL, SPH, SCENE, RERUN, PUBLISH)
+LIMITS = Group("limits", budget.Limits, runtime=False, title="the budget every configuration must fit")
+GROUPS = (OCEAN, RIPPLES, POOL, SPH, SCENE, RERUN, PUBLISH, LIMITS)
 
 
 def parameters() -> list[Parameter]:
@@ -71,8 +75,11 @@ def defaults() -> dict:
 
 
 def world_config_from(values: dict) -> WorldConfig:
-    """The world these parameter values describe (ValueError with the reason when they describe none)."""
-    return WorldConfig(OCEAN.build(values), POOL.build(values), RIPPLES.build(values), SPH.build(values))
+    """The world these parameter values describe, within the budget of their ``limits.*`` (ValueError with the
+    reason, or the estimate, when they describe none or one over the budget)."""
+    config = WorldConfig(OCEAN.build(values), POOL.build(values), RIPPLES.build(values), SPH.build(values))
+    budget.check(config, PUBLISH.build(values).publish_rate, LIMITS.build(values))
+    return config
 
 
 def world_from(values: dict) -> World:

@@ -23,6 +23,9 @@ from water_sim.particles.scenes import SPHConfig, build_scene
 from water_sim.particles.solvers import SOLVERS
 
 MAX_SPEED = 50.0
+MAX_DISTURB_SPEED = 10.0
+"""m/s: a push may not make any particle faster than this (a 1 m dam break reaches ~5 m/s), so pushes cannot add up
+to the blow-up speed MAX_SPEED."""
 MAX_STEPS_PER_CALL = 200_000
 SNAPSHOT_EVERY = 200
 
@@ -175,8 +178,10 @@ class ParticleFluid:
             raise ValueError(f"disturbance point ({x}, {y}) lies outside the tank")
         if not (0.0 < radius <= max(cfg.tank_length, cfg.tank_width)):
             raise ValueError(f"radius must be in (0, tank size] m, got {radius}")
-        if abs(strength) > 10.0:
-            raise ValueError(f"|strength| must be <= 10 m/s, got {strength}")
+        if abs(strength) > MAX_DISTURB_SPEED:
+            raise ValueError(f"|strength| must be <= {MAX_DISTURB_SPEED:g} m/s, got {strength}")
+        if self.failed:
+            raise ValueError(f"the particle fluid has stopped ({self.failed}); reset it first")
         s = self.solver
         dx = s.x[0] + np.float32(o[0]) - np.float32(x)
         if cfg.dimensions == 3:
@@ -188,7 +193,13 @@ class ParticleFluid:
         if not np.any(hit):
             return 0
         w = strength * (1.0 - d[hit] / radius) / np.maximum(d[hit], 1e-6)
-        s.v[0, hit] += (w * dx[hit]).astype(np.float32)
+        pushed = s.v[:, hit].copy()
+        pushed[0] += (w * dx[hit]).astype(np.float32)
         if cfg.dimensions == 3:
-            s.v[1, hit] += (w * dy[hit]).astype(np.float32)
+            pushed[1] += (w * dy[hit]).astype(np.float32)
+        fastest = float(np.sqrt((pushed.astype(np.float64) ** 2).sum(axis=0)).max())
+        if fastest > MAX_DISTURB_SPEED:
+            raise ValueError(f"the push would move particles at {fastest:.3g} m/s > {MAX_DISTURB_SPEED:g} m/s (the "
+                             f"fluid is already moving there; wait or push less)")
+        s.v[:, hit] = pushed
         return int(hit.sum())

@@ -122,6 +122,29 @@ class SPHConfig:
                 vol += (math.pi * r * r) if d == 2 else (4.0 / 3.0 * math.pi * r ** 3)
         return int(vol / dx ** d) + 1
 
+    def estimated_boundary_particles(self, layers: int = 2) -> int:
+        """Wall and obstacle particles (boundaries.py: ``layers`` layers outside the tank's floor and side walls,
+        inside each obstacle's surface), from the areas, before any is made."""
+        dx, t = self.particle_spacing, layers * self.particle_spacing
+        length, height = self.tank_length, self.tank_height
+        if self.dimensions == 2:
+            volume = (length + 2 * t) * t + 2 * height * t
+            for lo, hi in self.obstacles:
+                volume += 2 * ((hi[0] - lo[0]) + (hi[2] - lo[2])) * t
+            return int(volume / dx ** 2) + 1
+        width = self.tank_width
+        volume = (length + 2 * t) * (width + 2 * t) * t + 2 * (width + 2 * t) * height * t + 2 * length * height * t
+        for lo, hi in self.obstacles:
+            a, b, c = (hi[k] - lo[k] for k in range(3))
+            volume += 2 * (a * b + b * c + a * c) * t
+        return int(volume / dx ** 3) + 1
+
+    def estimated_neighbour_cells(self) -> int:
+        """Cells of the neighbour grid (cell = kernel support 2 spacings) over the tank and its walls."""
+        cell, pad = 2.0 * self.particle_spacing, 4.0 * self.particle_spacing
+        sides = [self.tank_length, self.tank_height] + ([self.tank_width] if self.dimensions == 3 else [])
+        return math.prod(math.ceil((side + pad) / cell) + 1 for side in sides)
+
     def v_max_expected(self) -> float:
         """Free-fall speed sqrt(2 g H) from the highest fluid point (the WCSPH speed-of-sound estimate)."""
         top = self.column_height

@@ -8,6 +8,8 @@ from __future__ import annotations
 import functools
 import math
 import os
+import signal
+import threading
 import time
 import traceback
 from dataclasses import dataclass
@@ -20,11 +22,13 @@ from geometry_msgs.msg import PoseArray
 from nav_msgs.msg import MapMetaData
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter as RosParameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import Image, PointCloud2
 from std_srvs.srv import SetBool, Trigger
 
@@ -32,7 +36,8 @@ from water_sim.config import groups
 from water_sim.ros import messages
 from water_sim.ros.parameters import descriptor
 from water_sim.scene import SceneScript, default_script, scene_frame
-from water_sim.world import OceanSnapshot, PoolSnapshot
+from water_sim.surfaces.base import PatchGeometry
+from water_sim.world import OCEAN, OceanSnapshot, PoolSnapshot
 from water_sim_interfaces.srv import Disturb, RemoveBody, SampleSurface, SpawnBody
 
 MAX_SERVICE_POINTS = 1_000_000
@@ -45,17 +50,51 @@ PROFILE_NAME = "fastdds_large_messages.xml"
 SURFACE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5, reliability=ReliabilityPolicy.RELIABLE)
 LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# Requests are kept until answered (keep-all): a burst beyond the default depth of 10 was dropped without answer.
+# DDS flow control then holds back a client that sends faster than the node answers, rather than losing requests.
+SERVICE_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
+EXECUTOR_THREADS = 4
+"""One thread each for frames, queries, control services and parameter services (their callback groups), so none
+waits for another: a frame that overruns delays only the next frame."""
+SHUTDOWN_WAIT_S = 5.0
+"""How long a stop waits for running callbacks (a frame within limits.frame_time_ms) before the node goes."""
 
 
-def guarded_service(callback, logger, ok_field: str = "success"):
+class _Activity:
+    """Counts running callbacks, so a stop can wait for them before the node is destroyed."""
+
+    def __init__(self):
+        self._running = 0
+        self._idle = threading.Condition()
+
+    def __enter__(self):
+        with self._idle:
+            self._running += 1
+
+    def __exit__(self, *exc):
+        with self._idle:
+            self._running -= 1
+            self._idle.notify_all()
+
+    def wait_idle(self, timeout: float) -> bool:
+        with self._idle:
+            return self._idle.wait_for(lambda: self._running == 0, timeout)
+
+
+def guarded_service(callback, logger, ok_field: str = "success", activity: _Activity | None = None,
+                    closing=lambda: False):
     """A service callback whose exceptions become a refused response with the reason: ValueError is a refusal
     (logged as a warning), anything else a bug (logged as an error with its traceback). No request can kill the
-    node."""
+    node. While the node stops (``closing()``), requests are refused."""
     name = callback.__name__.removeprefix("_on_")
+    activity = activity or _Activity()
 
     def guarded(request, response):
         try:
-            return callback(request, response)
+            with activity:
+                if closing():
+                    raise ValueError("the node is shutting down")
+                return callback(request, response)
         except ValueError as error:
             logger.warning(f"{name} refused: {error}")
             message = str(error)
@@ -81,9 +120,12 @@ class OceanNode(Node):
         self._values = groups.check_values({name: self.get_parameter(name).value for name in self._specs})
         self._world = groups.world_from(self._values)
         self._pending = None   # the change validated by the on-set callback, applied by the post-set callback
-        # Queries run in their own callback group (a second executor thread, the world's query model), so they do
-        # not wait for the frame being made; everything else is mutually exclusive in the default group.
-        queries = MutuallyExclusiveCallbackGroup()
+        self._activity = _Activity()
+        self._closing = False
+        self._generation = 0   # bumped by every change of the world: a frame made ahead before it is dropped
+        # Callback groups (EXECUTOR_THREADS): frames, queries (the world's own query model), control services;
+        # parameter services stay in the default group. The World is thread-safe, so none waits for another.
+        frames, queries, control = (MutuallyExclusiveCallbackGroup() for _ in range(3))
         self._height_pub = self.create_publisher(Image, "ocean/height", SURFACE_QOS)
         self._surface_pub = self.create_publisher(PointCloud2, "ocean/surface", SURFACE_QOS)
         self._grid_info_pub = self.create_publisher(MapMetaData, "ocean/grid_info", LATCHED_QOS)
@@ -91,13 +133,15 @@ class OceanNode(Node):
         self._pool_height_pub = self.create_publisher(Image, "pool/height", SURFACE_QOS)
         self._pool_surface_pub = self.create_publisher(PointCloud2, "pool/surface", SURFACE_QOS)
         self._pool_grid_info_pub = self.create_publisher(MapMetaData, "pool/grid_info", LATCHED_QOS)
-        self.create_service(SampleSurface, "sample_surface", self._guarded(self._on_sample_surface),
-                            callback_group=queries)
-        self.create_service(Disturb, "disturb", self._guarded(self._on_disturb, ok_field="accepted"))
-        self.create_service(Trigger, "reset", self._guarded(self._on_reset))
-        self.create_service(SetBool, "pause", self._guarded(self._on_pause))
-        self.create_service(SpawnBody, "spawn_body", self._guarded(self._on_spawn_body))
-        self.create_service(RemoveBody, "remove_body", self._guarded(self._on_remove_body))
+        for srv, name, callback, group, ok_field in (
+                (SampleSurface, "sample_surface", self._on_sample_surface, queries, "success"),
+                (Disturb, "disturb", self._on_disturb, control, "accepted"),
+                (Trigger, "reset", self._on_reset, control, "success"),
+                (SetBool, "pause", self._on_pause, control, "success"),
+                (SpawnBody, "spawn_body", self._on_spawn_body, control, "success"),
+                (RemoveBody, "remove_body", self._on_remove_body, control, "success")):
+            self.create_service(srv, name, self._guarded(callback, ok_field), qos_profile=SERVICE_QOS,
+                                callback_group=group)
         self._bodies_pub = self.create_publisher(PoseArray, "bodies", 10)
         self._particles_pub = self.create_publisher(PointCloud2, "sph/particles", SURFACE_QOS)
         self._particles_state = None
@@ -110,13 +154,19 @@ class OceanNode(Node):
         self._script_start = None
         self._rerun = self._open_rerun()
         self._next_log = -math.inf
-        self._publish_grid_info()
+        self._grid_published = {}   # surface -> geometry of its last grid_info
+        self._sph_failed = None
+        self._waiting_logged = False
+        self._last_tick = None   # the clock at the last frame
         # Before the timer starts: the first frame and every enabled model's first step (numba kernels load from
         # their cache, FFTs are planned, the particle fluid's tables are allocated), so the first messages already
         # come at the requested rate.
         self._warm_up()
         self._ahead = None
-        self._timer = self.create_timer(1.0 / self._values["publish_rate"], self._on_timer)
+        # Frames follow a steady (wall) timer and stamp the node clock: with use_sim_time they show /clock's time
+        # at each tick, and a clock that stops or jumps cannot stop the timer.
+        self._frames_group = frames
+        self._timer = self._create_frame_timer(self._values["publish_rate"])
         cfg = self._world.ocean_config
         self.get_logger().info(
             f"ocean: {cfg.model}, {cfg.sea_state.spectrum}, {cfg.grid_size}^2 over {cfg.patch_size} m; parts: "
@@ -162,6 +212,22 @@ class OceanNode(Node):
     def _now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
 
+    def _create_frame_timer(self, rate: float):
+        return self.create_timer(1.0 / rate, self._on_timer, callback_group=self._frames_group,
+                                 clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def _invalidate(self) -> None:
+        """The world changed: a frame made ahead of it must not go out."""
+        self._generation += 1
+        self._ahead = None
+
+    def close(self) -> None:
+        """Stop serving: no new frames, requests refused; then wait (bounded) for running callbacks."""
+        self._closing = True
+        self._timer.cancel()
+        if not self._activity.wait_idle(SHUTDOWN_WAIT_S):
+            self.get_logger().warning(f"callbacks still running after {SHUTDOWN_WAIT_S} s at shutdown")
+
     def _open_rerun(self):
         """The Rerun logger of rerun.mode (None when off); every sink it uses is bounded."""
         mode = self._values["rerun.mode"]
@@ -177,15 +243,51 @@ class OceanNode(Node):
         return logger
 
     def destroy_node(self):
-        if getattr(self, "_rerun", None) is not None:
-            self._rerun.close()
-            self._rerun = None
+        self._close_rerun()
         return super().destroy_node()
+
+    def _close_rerun(self) -> None:
+        rerun, self._rerun = getattr(self, "_rerun", None), None
+        if rerun is not None:
+            rerun.close()
 
     # --- publishing -----------------------------------------------------------------------------------
 
     def _on_timer(self) -> None:
+        """One frame. An unexpected error skips the frame with a logged error; the node goes on."""
+        if self._closing:
+            return
+        with self._activity:
+            try:
+                self._tick()
+            except Exception as error:   # noqa: BLE001 - a skipped frame, never a dead node
+                if self._closing or not rclpy.ok():
+                    return
+                self._stats.skipped += 1
+                self._ahead = None
+                self.get_logger().error(f"frame skipped: {error!r}\n{traceback.format_exc()}",
+                                        throttle_duration_sec=5.0)
+
+    def _tick(self) -> None:
         now = self._now()
+        if now == 0.0 and self._sim_time():   # use_sim_time before the first /clock message: wait for it
+            if not self._waiting_logged:
+                self.get_logger().info("use_sim_time: waiting for the first /clock message")
+                self._waiting_logged = True
+            self._publish_stats(0.0, "waiting for /clock")
+            return
+        self._waiting_logged = False
+        if now == self._last_tick:   # the clock stands still (a paused simulator): the state holds, nothing new
+            self._publish_stats(now, "clock stopped")
+            return
+        self._last_tick = now
+        event = self._world.follow_clock(now)
+        if event is not None:
+            self.get_logger().warning(event)
+            self._invalidate()
+            if self._script is not None and "back" in event:
+                self._script.restart()
+                self._script_start = None
         period = 1.0 / self._values["publish_rate"]
         frame = self._ahead
         # The procedural ocean at the next tick's time, and its messages, were made right after the last publish,
@@ -196,9 +298,11 @@ class OceanNode(Node):
         elif frame.snapshot.t > now:   # the tick came early: never publish a state before its time
             time.sleep(frame.snapshot.t - now)
         start = time.perf_counter()
+        self._publish_grid_info(OCEAN, frame.snapshot.grid, frame.snapshot.t)
         self._height_pub.publish(frame.height)
         self._surface_pub.publish(frame.surface)
         if frame.pool_height is not None:
+            self._publish_grid_info("pool", frame.pool.grid, frame.pool.t)
             self._pool_height_pub.publish(frame.pool_height)
             self._pool_surface_pub.publish(frame.pool_surface)
         self._bodies_pub.publish(messages.body_poses(
@@ -210,11 +314,16 @@ class OceanNode(Node):
         # The next state is one period after this tick (or after this state, if it is later). Keeping a fixed
         # cadence instead (state time + period) was tried: when frames take nearly a period, the lag then grows to
         # a period (p50 latency 2 -> 6-11 ms) and fewer frames went out (57 -> 52 Hz at 256^2 / 60 Hz).
-        self._ahead = None if self._sim_time() else self._frame(max(frame.snapshot.t, now) + period)
+        generation = self._generation
+        ahead = None if self._sim_time() else self._frame(max(frame.snapshot.t, now) + period)
+        self._ahead = ahead if generation == self._generation else None
         self._stats.frame(frame.snapshot.compute_ms, publish_ms)
+        self._publish_stats(frame.snapshot.t, "running")
+
+    def _publish_stats(self, t: float, state: str) -> None:
         if self._stats.due():
-            self._stats_pub.publish(self._stats.message(self._status_values(frame.snapshot.t),
-                                                        frame.height.header))
+            self._stats_pub.publish(self._stats.message(self._status_values(t), messages.header(
+                t, self._values["frame_id"]), state))
 
     def _run_script(self, now: float) -> None:
         """The test scene's scripted actions, at their times after the node's first tick (or the last reset)."""
@@ -227,13 +336,21 @@ class OceanNode(Node):
                 self.get_logger().info(f"scene script: {SceneScript.apply(self._world, event, now)}")
             except ValueError as error:
                 self.get_logger().warning(f"scene script: {event.kind} at t = {event.t} s refused: {error}")
-            self._ahead = None
+            self._invalidate()
 
     def _log_rerun(self, frame: "_Frame", now: float) -> None:
         """Log the published state to Rerun at rerun.rate (the same snapshots the topics carry)."""
         if self._rerun is None or now < self._next_log:
             return
         self._next_log = max(self._next_log + 1.0 / self._values["rerun.rate"], now)
+        if self._values["rerun.mode"] == "save":
+            path = Path(self._values["rerun.path"])
+            size_mb = path.stat().st_size / 2 ** 20 if path.exists() else 0.0
+            if size_mb >= self._values["rerun.max_mb"]:
+                self._close_rerun()
+                self.get_logger().warning(f"rerun recording {path} reached {size_mb:.0f} MiB (rerun.max_mb): "
+                                          f"closed, logging stopped")
+                return
         try:
             view = scene_frame(self._world, self._scene_config, frame.snapshot, frame.pool, self._particles_state,
                                {"ocean_step": frame.snapshot.compute_ms})
@@ -262,6 +379,11 @@ class OceanNode(Node):
         cannot keep up its stamps lag the clock and ``stats`` says by how much (sph_behind_s)."""
         state = self._world.step_sph(now, max_wall_s=0.5 * period)
         self._particles_state = state
+        if state is not None and state.failed != self._sph_failed:
+            self._sph_failed = state.failed
+            if state.failed:
+                self.get_logger().error(f"the particle fluid stopped: {state.failed}; its state is held (reset, or "
+                                        f"change an sph.* parameter, to start it again)")
         if state is not None:
             self._particles_pub.publish(messages.particle_cloud(
                 state.positions, state.velocities, state.density, state.pressure,
@@ -270,10 +392,15 @@ class OceanNode(Node):
     def _sim_time(self) -> bool:
         return bool(self.get_parameter("use_sim_time").value)
 
-    def _publish_grid_info(self) -> None:
-        self._grid_info_pub.publish(messages.grid_info(self._world.ocean.geometry, self._now()))
-        if self._world.pool is not None:
-            self._pool_grid_info_pub.publish(messages.grid_info(self._world.pool.geometry, self._now()))
+    def _publish_grid_info(self, surface: str, grid, t: float) -> None:
+        """grid_info of a surface when its frames change geometry, sent before the first such frame, with that
+        frame's stamp as map_load_time: a frame belongs to the latest grid_info stamped at or before it."""
+        geometry = PatchGeometry(tuple(grid.origin), grid.resolution, grid.shape)
+        if self._grid_published.get(surface) == geometry:
+            return
+        self._grid_published[surface] = geometry
+        publisher = self._grid_info_pub if surface == OCEAN else self._pool_grid_info_pub
+        publisher.publish(messages.grid_info(geometry, t))
 
     def _status_values(self, t: float) -> dict[str, str]:
         cfg = self._world.ocean_config
@@ -282,7 +409,9 @@ class OceanNode(Node):
                 "hs_spectrum_m": f"{_significant_wave_height(cfg.sea_state):.3f}",
                 "paused": str(self._world.paused).lower(), "sim_time_s": f"{t:.6f}",
                 "surfaces": ",".join(self._world.surfaces), "bodies": str(len(self._world.bodies())),
-                **self._particle_status()}
+                "clock_jumps_back": str(self._world.clock_events["jumps_back"]),
+                "clock_jumps_forward": str(self._world.clock_events["jumps_forward"]),
+                "frames_skipped": str(self._stats.skipped), **self._particle_status()}
 
     def _particle_status(self) -> dict[str, str]:
         state = self._particles_state
@@ -291,12 +420,13 @@ class OceanNode(Node):
         mean_error, max_error = state.density_error
         return {"sph_particles": str(state.positions.shape[0]), "sph_time_s": f"{state.t:.4f}",
                 "sph_behind_s": f"{state.behind_s:.4f}", "sph_density_error_mean": f"{mean_error:.5f}",
-                "sph_density_error_max": f"{max_error:.5f}", "sph_failed": state.failed or ""}
+                "sph_density_error_max": f"{max_error:.5f}", "sph_failed": state.failed or "",
+                "sph_dropped_s": f"{self._world.clock_events['sph_dropped_s']:.3f}"}
 
     # --- services -------------------------------------------------------------------------------------
 
     def _guarded(self, callback, ok_field: str = "success"):
-        return guarded_service(callback, self.get_logger(), ok_field)
+        return guarded_service(callback, self.get_logger(), ok_field, self._activity, lambda: self._closing)
 
     def _on_sample_surface(self, request, response):
         x = np.frombuffer(request.x, dtype=np.float64)
@@ -304,10 +434,11 @@ class OceanNode(Node):
         if max(x.size, y.size) > MAX_SERVICE_POINTS:
             raise ValueError(f"too many points: {max(x.size, y.size)} > {MAX_SERVICE_POINTS}")
         stamp = messages.seconds_from_stamp(request.stamp)
+        surface = request.surface or OCEAN   # "" is the default surface (SampleSurface.srv)
         # A zero stamp is "now": the current state of a simulated surface, the clock for the procedural ocean.
-        sample, t = self._world.sample(request.surface, x, y, None if stamp == 0.0 else stamp, now=self._now())
+        sample, t = self._world.sample(surface, x, y, None if stamp == 0.0 else stamp, now=self._now())
         response.success = True
-        response.message = f"{x.size} points of '{request.surface}' at t = {t:.6f} s"
+        response.message = f"{x.size} points of '{surface}' at t = {t:.6f} s"
         response.stamp = messages.stamp_from_seconds(t)
         response.z = messages.float64_array(sample.z)
         response.normal_x, response.normal_y, response.normal_z = (
@@ -323,26 +454,26 @@ class OceanNode(Node):
                                              request.density, position, velocity, request.name, self._now())
         response.success = True
         response.message = f"body {response.id} ({request.shape}) on the {request.surface or 'pool'}"
-        self._ahead = None
+        self._invalidate()
         return response
 
     def _on_remove_body(self, request, response):
         response.message = self._world.remove_body(request.id)
         response.success = True
-        self._ahead = None
+        self._invalidate()
         return response
 
     def _on_disturb(self, request, response):
         response.message = self._world.disturb(request.target, request.x, request.y, request.radius,
                                                request.strength)
         response.accepted = True
-        self._ahead = None   # the frame made ahead predates the disturbance
+        self._invalidate()   # the frame made ahead predates the disturbance
         return response
 
     def _on_reset(self, request, response):
         response.message = self._world.reset()
         response.success = True
-        self._ahead = None
+        self._invalidate()
         if self._script is not None:   # the scripted scene starts again
             self._script.restart()
             self._script_start = None
@@ -373,10 +504,16 @@ class OceanNode(Node):
         return out
 
     def _validate_parameters(self, parameters) -> SetParametersResult:
-        """On-set: check the change as a whole and build every part it needs (nothing changes yet); a refused
-        change leaves the world and the parameter values as they were."""
+        with self._activity:
+            return self._validate(parameters)
+
+    def _validate(self, parameters) -> SetParametersResult:
+        """On-set: check the change as a whole, against the budget (limits.*), and build every part it needs
+        (nothing changes yet); a refused change leaves the world and the parameter values as they were."""
         self._pending = None
         try:
+            if self._closing:
+                raise ValueError("the node is shutting down")
             candidate = dict(self._values)
             candidate.update(groups.check_values({p.name: p.value for p in parameters if p.name in candidate}))
             changed = sorted(k for k in candidate if candidate[k] != self._values[k])
@@ -394,6 +531,10 @@ class OceanNode(Node):
 
     def _apply_parameters(self, parameters) -> None:
         """Post-set: the validated change goes into force."""
+        with self._activity:
+            self._apply()
+
+    def _apply(self) -> None:
         if self._pending is None:
             return
         (candidate, change), self._pending = self._pending, None
@@ -403,12 +544,11 @@ class OceanNode(Node):
             self.get_logger().error(f"parameter change not applied: {error}")
             return
         old, self._values = self._values, candidate
-        self._ahead = None
+        self._invalidate()
         if candidate["publish_rate"] != old["publish_rate"]:
             self._timer.cancel()
             self.destroy_timer(self._timer)
-            self._timer = self.create_timer(1.0 / candidate["publish_rate"], self._on_timer)
-        self._publish_grid_info()
+            self._timer = self._create_frame_timer(candidate["publish_rate"])
 
 
 @functools.lru_cache(maxsize=8)
@@ -435,6 +575,7 @@ class _Stats:
         self._compute = []
         self._publish = []
         self._window_start = time.monotonic()
+        self.skipped = 0   # frames skipped by an unexpected error (since start)
 
     def frame(self, compute_ms: float, publish_ms: float) -> None:
         self._compute.append(compute_ms)
@@ -443,13 +584,16 @@ class _Stats:
     def due(self) -> bool:
         return time.monotonic() - self._window_start >= 1.0
 
-    def message(self, values: dict[str, str], hdr) -> DiagnosticArray:
+    def message(self, values: dict[str, str], hdr, state: str = "running") -> DiagnosticArray:
         elapsed = time.monotonic() - self._window_start
-        values = dict(values, step_ms_median=f"{np.median(self._compute):.3f}",
-                      publish_ms_median=f"{np.median(self._publish):.3f}",
+        values = dict(values, step_ms_median=f"{np.median(self._compute) if self._compute else 0.0:.3f}",
+                      publish_ms_median=f"{np.median(self._publish) if self._publish else 0.0:.3f}",
                       publish_rate_hz=f"{len(self._compute) / elapsed:.2f}")
         self._compute, self._publish, self._window_start = [], [], time.monotonic()
-        status = DiagnosticStatus(level=DiagnosticStatus.OK, name="ocean_node: ocean", message="running",
+        failed = values.get("sph_failed")
+        status = DiagnosticStatus(level=DiagnosticStatus.ERROR if failed else DiagnosticStatus.OK,
+                                  name="ocean_node: ocean",
+                                  message=f"particle fluid stopped: {failed}" if failed else state,
                                   hardware_id="water_sim",
                                   values=[KeyValue(key=k, value=v) for k, v in values.items()])
         return DiagnosticArray(header=hdr, status=[status])
@@ -479,29 +623,35 @@ def use_large_message_profile() -> None:
 
 
 def main(args=None) -> int:
+    """Spin until SIGINT/SIGTERM; then stop in order: no new work, running callbacks finish, node, context.
+    rclpy's own signal handler would shut the context down under running callbacks (their publish then fails,
+    "exception was never retrieved", and under load a crash), so the node handles the signals itself."""
     use_large_message_profile()
-    rclpy.init(args=args)
+    stop = threading.Event()
+    previous = {sig: signal.signal(sig, lambda *_: stop.set()) for sig in (signal.SIGINT, signal.SIGTERM)}
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = executor = None
     try:
         node = OceanNode()
-        executor = MultiThreadedExecutor(num_threads=2)
+        executor = MultiThreadedExecutor(num_threads=EXECUTOR_THREADS)
         executor.add_node(node)
-        executor.spin()
+        while not stop.is_set() and rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (ValueError, ParameterException) as error:   # invalid start parameters: say why, exit non-zero
         rclpy.logging.get_logger("ocean_node").fatal(f"cannot start: {error}")
         return 1
-    except Exception:
-        # SIGINT/SIGTERM shut the context down under a running callback (its publish then fails): a clean stop.
-        if rclpy.ok():
-            raise
     finally:
-        if executor is not None:   # let running callbacks finish before their node goes
-            executor.shutdown(timeout_sec=2.0)
+        if node is not None:
+            node.close()
+        if executor is not None:
+            executor.shutdown(timeout_sec=SHUTDOWN_WAIT_S)
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
     return 0
 
 

@@ -21,6 +21,12 @@ import numpy as np
 
 MAX_SAMPLE_POINTS = 4096 * 4096
 """Queries above this many points (the largest grid) are refused: a guard against absurd sizes."""
+MAX_COORDINATE = 1e9
+"""m: horizontal coordinates are refused beyond this. float64 resolves 1e9 m to 1.2e-7 m, so a periodic patch is
+still tiled to better than a micrometre there; far beyond it the position of a point within its tile is lost
+(and cell indices overflow)."""
+MAX_TIME = 1e10
+"""s: times beyond this are refused (ROS time is a signed 32-bit count of seconds, up to 2.1e9 s)."""
 
 
 @dataclass(frozen=True)
@@ -81,13 +87,16 @@ def validate_points(x, y) -> tuple[np.ndarray, np.ndarray]:
         raise ValueError(f"too many points: {x.size} > {MAX_SAMPLE_POINTS}")
     if not (np.isfinite(x).all() and np.isfinite(y).all()):
         raise ValueError("x and y must be finite (no NaN or inf)")
+    if x.size and max(np.abs(x).max(), np.abs(y).max()) > MAX_COORDINATE:
+        raise ValueError(f"x and y must lie within +-{MAX_COORDINATE:g} m (farther out a point's place in the "
+                         f"periodic patch is lost to rounding)")
     return x, y
 
 
 def validate_time(t) -> float:
     t = float(t)
-    if not math.isfinite(t):
-        raise ValueError(f"time must be finite, got {t}")
+    if not (math.isfinite(t) and abs(t) <= MAX_TIME):
+        raise ValueError(f"time must be finite and within +-{MAX_TIME:g} s, got {t}")
     return t
 
 

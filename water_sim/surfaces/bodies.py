@@ -34,7 +34,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from water_sim.constants import GRAVITY, WATER_DENSITY
-from water_sim.surfaces.base import WaterSurface, validate_time
+from water_sim.scene_clock import check_not_before, steps_at
+from water_sim.surfaces.base import MAX_COORDINATE, WaterSurface, validate_time
 from water_sim.surfaces.heightfield import MAX_STEPS_PER_CALL, HeightField
 
 SHAPES = ("sphere", "box")
@@ -45,6 +46,14 @@ DEFAULT_TIME_STEP = 0.01         # s, bodies on a surface without its own step (
 MAX_OMEGA_DT = 0.5               # omega dt per body sub-step: symplectic Euler is stable below 2, accurate below ~0.5
 MAX_SUBSTEPS = 64
 FOOTPRINT_COLUMNS = 8            # columns across a body on a surface without its own columns (see footprint)
+MIN_BODY_SIZE = 0.01
+"""m: the smallest radius or edge. Below about a centimetre surface tension (capillary length of water 2.7 mm),
+which this hydrostatic model leaves out, carries a body; and its mass (rho V) would go to zero."""
+MAX_BODY_SPEED = 100.0           # m/s: a spawn velocity above this is refused (fast boats reach ~40 m/s)
+MAX_BODY_HEIGHT = 1e4            # m: |z| of a spawned body's centre
+MAX_FOOTPRINT_COLUMNS = 128 * 128
+"""Columns under one body: each body step samples the surface there, so an extreme aspect ratio (a 1000 m x 1 cm
+box, whose footprint cells follow its short side) is refused rather than sampling millions of points a step."""
 
 
 @dataclass
@@ -154,22 +163,36 @@ class BodySystem:
         return dict(self._bodies)
 
     def spawn(self, shape: str, size, density: float, position, velocity=(0.0, 0.0, 0.0), name: str = "") -> int:
-        """Add a body; returns its id. Refuses unknown shapes, non-positive sizes, density outside
-        DENSITY_RANGE, non-finite or out-of-patch poses and bodies below the floor."""
+        """Add a body; returns its id. Refuses unknown shapes, sizes below MIN_BODY_SIZE (on a pool: narrower than
+        one of its cells) or wider than the patch, density outside DENSITY_RANGE, non-finite or out-of-patch
+        poses, speeds above MAX_BODY_SPEED, footprints above MAX_FOOTPRINT_COLUMNS and bodies below the floor."""
         if shape not in SHAPES:
             raise ValueError(f"shape must be one of {SHAPES}, got {shape!r}")
         size = _finite_vector("size", size, 1 if shape == "sphere" else 3)
-        if (size <= 0.0).any():
-            raise ValueError(f"sizes must be > 0, got {size}")
+        if (size < MIN_BODY_SIZE).any():
+            raise ValueError(f"sizes must be >= {MIN_BODY_SIZE} m (below that surface tension, which the model "
+                             f"leaves out, carries a body), got {size.tolist()}")
         density = float(density)
         if not (DENSITY_RANGE[0] <= density <= DENSITY_RANGE[1]):
             raise ValueError(f"density must be in {list(DENSITY_RANGE)} kg/m^3, got {density}")
         position = _finite_vector("position", position, 3)
         velocity = _finite_vector("velocity", velocity, 3)
+        if max(abs(position[0]), abs(position[1])) > MAX_COORDINATE or abs(position[2]) > MAX_BODY_HEIGHT:
+            raise ValueError(f"position must lie within |x|, |y| <= {MAX_COORDINATE:g} m and |z| <= "
+                             f"{MAX_BODY_HEIGHT:g} m, got {position.tolist()}")
+        if float(np.linalg.norm(velocity)) > MAX_BODY_SPEED:
+            raise ValueError(f"speed must be <= {MAX_BODY_SPEED:g} m/s, got {float(np.linalg.norm(velocity)):g}")
         body = RigidBody(str(name), shape, size, density, position, velocity)
         geometry = self.surface.geometry
         if max(body.half_extent[:2]) * 2.0 > min(geometry.size):
-            raise ValueError(f"body ({size}) is larger than the surface patch {geometry.size}")
+            raise ValueError(f"body ({size.tolist()}) is larger than the surface patch {geometry.size}")
+        if self.coupled and min(body.half_extent[:2]) * 2.0 < geometry.resolution:
+            raise ValueError(f"body ({size.tolist()}) is narrower than one cell of the pool "
+                             f"({geometry.resolution:g} m): its buoyancy could not be resolved")
+        columns = self.footprint_columns(body)
+        if columns > MAX_FOOTPRINT_COLUMNS:
+            raise ValueError(f"body ({size.tolist()}) would need {columns} footprint columns > "
+                             f"{MAX_FOOTPRINT_COLUMNS} (its aspect ratio is too extreme)")
         if self.coupled and not self.surface.contains(position[0], position[1]):
             raise ValueError(f"body centre ({position[0]}, {position[1]}) lies outside the pool")
         if body.bottom < self.floor:
@@ -193,16 +216,22 @@ class BodySystem:
 
     # --- geometry ---------------------------------------------------------------------------------------
 
+    def _footprint_cell(self, body: RigidBody) -> float:
+        res = self.surface.geometry.resolution
+        return res if self.coupled else min(res, 2.0 * min(body.half_extent[:2]) / FOOTPRINT_COLUMNS)
+
+    def footprint_columns(self, body: RigidBody) -> int:
+        """How many columns the body's footprint has (before it is allocated)."""
+        res = self._footprint_cell(body)
+        hx, hy, _ = body.half_extent
+        return (math.ceil(2.0 * hx / res) + 1) * (math.ceil(2.0 * hy / res) + 1)
+
     def footprint(self, body: RigidBody, cell: float | None = None) -> Footprint:
         """The columns under the body. On a HeightField its own cells; on other surfaces (sampled anywhere)
         columns of ``cell`` metres, by default the surface's cells refined so that the body spans at least
         FOOTPRINT_COLUMNS of them (a 1 m buoy on a 1 m ocean grid would otherwise be seen by one column)."""
         geometry = self.surface.geometry
-        res = geometry.resolution
-        if cell is not None:
-            res = float(cell)
-        elif not self.coupled:
-            res = min(res, 2.0 * min(body.half_extent[:2]) / FOOTPRINT_COLUMNS)
+        res = self._footprint_cell(body) if cell is None else float(cell)
         ox, oy = geometry.origin
         hx, hy, _ = body.half_extent
         x, y = float(body.position[0]), float(body.position[1])
@@ -367,18 +396,27 @@ class BodySystem:
     def advance_to(self, t: float) -> None:
         """Step water and bodies to time t (>= current), carrying the remainder like HeightField.advance_to."""
         t = validate_time(t)
-        if t < self._t:
-            raise ValueError(f"cannot go back in time: t = {t} < current {self._t}")
+        check_not_before(t, self._t)
         if self.coupled:
             n = self.surface.steps_until(t)
         else:
-            n = max(0, int(math.floor(t / self.time_step * (1.0 + 1e-9))) - self._steps)
+            n = max(0, steps_at(t, self.time_step) - self._steps)
         if n > MAX_STEPS_PER_CALL:
             raise ValueError(f"advancing to t = {t} needs {n} steps > {MAX_STEPS_PER_CALL} per call")
         self.step(n)
         if self.coupled:
             self.surface.advance_to(t)
         self._t = max(self._t, t)
+
+    def skip_to(self, t: float) -> None:
+        """Jump to time t without simulating the time between (the bodies keep their state): after a gap in the
+        clock of a procedural surface. Not on a HeightField, whose water would be left behind."""
+        t = validate_time(t)
+        check_not_before(t, self._t)
+        if self.coupled:
+            raise ValueError("bodies on a HeightField cannot skip time (shift the pool's clock instead)")
+        self._steps = max(self._steps, steps_at(t, self.time_step))
+        self._t = t
 
     def displaced_below(self, body: RigidBody, level_surface: WaterSurface) -> tuple[int, int, np.ndarray]:
         """(row, col, heights): the body's volume per column of the surface's own cells (m of water column)

@@ -25,6 +25,7 @@ import numpy as np
 
 from water_sim.constants import GRAVITY, WATER_DENSITY
 from water_sim.jit import serial_twin
+from water_sim.scene_clock import check_not_before, steps_at
 from water_sim.surfaces.base import (
     PatchGeometry,
     SurfaceGrid,
@@ -47,7 +48,6 @@ FLUSH_BELOW = 1e-30
 become float32 subnormals, which run ~100x slower on x86 (measured 0.11 -> 0.25 ms per 512^2 step with a few
 thousand such cells). 1e-30 m is 23 orders below any visible wave; the volume it removes is caught by the
 exact-sum correction."""
-_TIME_EPS = 1e-9   # relative slack in floor(t / dt), so t = n dt accumulated in float64 still gives n steps
 
 
 def _steps(u, v, wx, wy, wet, wet_cells, k, dt, damp, mur, absorb, n_steps, first_step, sums, uniform):
@@ -393,10 +393,9 @@ class HeightField(WaterSurface):
     def steps_until(self, t: float) -> int:
         """How many internal steps advance_to(t) would run (validates t)."""
         t = validate_time(t)
-        if t < self._t:
-            raise ValueError(f"cannot go back in time: t = {t} < current {self._t}")
+        check_not_before(t, self._t)
         # From the absolute target, not the increment: any call pattern reaches the same step count.
-        return max(0, int(math.floor(t / self.time_step * (1.0 + _TIME_EPS))) - self._steps)
+        return max(0, steps_at(t, self.time_step) - self._steps)
 
     def advance_to(self, t: float) -> None:
         """Run the fixed internal steps up to time t (>= current t); at most MAX_STEPS_PER_CALL per call."""
@@ -437,8 +436,15 @@ class HeightField(WaterSurface):
         dy = (np.arange(i0, i1) - fy) * res
         bump = strength * np.exp(-(dy[:, None] ** 2 + dx[None, :] ** 2) / (2.0 * radius * radius))
         window = self._u[i0 + 1:i1 + 1, j0 + 1:j1 + 1]
+        after = window + (bump * self._wet32[i0:i1, j0:j1]).astype(np.float32)
+        # What the basin can hold: no column below its bed (water depth < 0 has no meaning for the wave equation)
+        # and none higher than twice the still depth. Refused, not clipped, so the volume added stays the bump's.
+        low, high = float(after.min()), float(after.max())
+        if low < -self.depth or high > self.depth:
+            raise ValueError(f"the disturbance would take the surface to {low:+.3g} .. {high:+.3g} m; it must stay "
+                             f"within +-{self.depth:g} m (the still depth) of the still level")
         before = window.sum(dtype=np.float64)
-        window += (bump * self._wet32[i0:i1, j0:j1]).astype(np.float32)
+        window[...] = after
         self._sums[1] += window.sum(dtype=np.float64) - before   # the volume added is real, not round-off
 
     def apply_volume_change(self, delta, offset: tuple[int, int] = (0, 0), footprint=None) -> int:
