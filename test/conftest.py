@@ -1,10 +1,10 @@
-"""Every test carries exactly one kind marker (pytest.ini): unit, validation, ros or render.
+"""Every test carries exactly one kind marker (pytest.ini): unit, validation, ros, render or reliability.
 
 Checked at collection, before ``-m`` deselects anything, so a test that forgets its marker (or has two) fails
 every run, including ``pytest -m unit``."""
 import pytest
 
-KINDS = ("unit", "validation", "ros", "render")
+KINDS = ("unit", "validation", "ros", "render", "reliability")
 
 
 @pytest.hookimpl(tryfirst=True)

@@ -193,7 +193,7 @@ def test_bad_inputs_are_refused_and_change_nothing():
         lambda: hf.disturb(11.0, 5.0, 0.3, 0.1),            # outside
         lambda: hf.disturb(5.0, 5.0, 0.0, 0.1),             # radius <= 0
         lambda: hf.disturb(5.0, 5.0, 20.0, 0.1),            # radius > domain
-        lambda: hf.disturb(5.0, 5.0, 0.3, 2.0),             # |strength| > depth
+        lambda: hf.disturb(5.0, 5.0, 0.3, 2.0),             # |strength| > depth / 2
         lambda: hf.disturb(5.0, math.nan, 0.3, 0.1),
         lambda: hf.advance_to(0.1),                         # backwards
         lambda: hf.advance_to(math.inf),

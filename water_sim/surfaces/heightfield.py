@@ -413,6 +413,11 @@ class HeightField(WaterSurface):
         (x0, y0), (sx, sy) = self.geometry.origin, self.geometry.size
         return (x >= x0) & (x <= x0 + sx) & (y >= y0) & (y <= y0 + sy)
 
+    @property
+    def max_excursion(self) -> float:
+        """m: how far a disturbance may raise or lower the surface (half the still depth, see disturb)."""
+        return 0.5 * self.depth
+
     def disturb(self, x: float, y: float, radius: float, strength: float) -> None:
         """Add the Gaussian bump strength exp(-r^2 / (2 radius^2)) (m, may be negative) to the water cells."""
         x, y, radius, strength = (float(a) for a in (x, y, radius, strength))
@@ -422,8 +427,8 @@ class HeightField(WaterSurface):
             raise ValueError(f"disturbance point ({x}, {y}) lies outside the pool")
         if not (0.0 < radius <= max(self.geometry.size)):
             raise ValueError(f"radius must be in (0, {max(self.geometry.size)}] m, got {radius}")
-        if abs(strength) > self.depth:
-            raise ValueError(f"|strength| must be <= depth {self.depth} m, got {strength}")
+        if abs(strength) > self.max_excursion:
+            raise ValueError(f"|strength| must be <= {self.max_excursion:g} m (half the depth), got {strength}")
         # Only the window within 6 radii: exp(-18) = 1.5e-8 relative is below float32 resolution.
         res = self.geometry.resolution
         ox, oy = self.geometry.origin
@@ -437,12 +442,13 @@ class HeightField(WaterSurface):
         bump = strength * np.exp(-(dy[:, None] ** 2 + dx[None, :] ** 2) / (2.0 * radius * radius))
         window = self._u[i0 + 1:i1 + 1, j0 + 1:j1 + 1]
         after = window + (bump * self._wet32[i0:i1, j0:j1]).astype(np.float32)
-        # What the basin can hold: no column below its bed (water depth < 0 has no meaning for the wave equation)
-        # and none higher than twice the still depth. Refused, not clipped, so the volume added stays the bump's.
+        # What the basin can hold: the surface within half the depth of the still level where it is disturbed, so
+        # that the waves it sends out (doubling where they reflect at a wall) leave no column dry (a water depth
+        # < 0 has no meaning for the wave equation). Refused, not clipped, so the volume added stays the bump's.
         low, high = float(after.min()), float(after.max())
-        if low < -self.depth or high > self.depth:
+        if low < -self.max_excursion or high > self.max_excursion:
             raise ValueError(f"the disturbance would take the surface to {low:+.3g} .. {high:+.3g} m; it must stay "
-                             f"within +-{self.depth:g} m (the still depth) of the still level")
+                             f"within +-{self.max_excursion:g} m (half the depth) of the still level")
         before = window.sum(dtype=np.float64)
         window[...] = after
         self._sums[1] += window.sum(dtype=np.float64) - before   # the volume added is real, not round-off
