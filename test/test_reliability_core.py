@@ -26,7 +26,7 @@ OCEAN = OceanConfig(grid_size=32, patch_size=64.0)
 POOL = PoolConfig()   # the defaults a user gets: 10 m x 6 m, 5 cm cells, 1 m deep
 
 
-# --- time never goes back ---------------------------------------------------------------------------------------
+# --- time never goes back -------------------------------------------------------------------------------------------
 
 @settings(max_examples=400, deadline=None)
 @given(dt=st.floats(1e-4, 0.1), n=st.integers(0, 10 ** 7), offset=st.floats(-1e-6, 1e-6))
@@ -77,7 +77,7 @@ def test_pool_ripples_and_bodies_advance_over_any_increasing_clock(start, increm
             assert ocean_bodies.t == pytest.approx(body_t, abs=TIME_RESOLUTION)
 
 
-# --- requests that killed the node --------------------------------------------------------------------------------
+# --- requests that killed the node ----------------------------------------------------------------------------------
 
 def test_a_sample_at_1e308_is_refused_and_one_at_the_coordinate_limit_is_answered():
     """The FFT ocean's sample crashed (SIGSEGV) at |x| >= ~1e19; beyond MAX_COORDINATE (1e9 m) is refused."""
@@ -198,7 +198,7 @@ def test_particle_pushes_cannot_add_up_to_a_blow_up_and_a_stopped_fluid_refuses_
         fluid.disturb(x, 0.0, 0.2, 1.0)
 
 
-# --- budgets ---------------------------------------------------------------------------------------------------------
+# --- budgets --------------------------------------------------------------------------------------------------------
 
 @pytest.mark.parametrize("change, part", [
     ({"ocean.grid_size": 2048}, "frame time"),                                      # ran at 0.1 Hz in 2.8 GB
@@ -239,7 +239,7 @@ def test_memory_estimates_bound_what_is_allocated():
         assert peak <= budget.estimate(config, 30.0).memory_total, config
 
 
-# --- clock faults ------------------------------------------------------------------------------------------------------
+# --- clock faults ---------------------------------------------------------------------------------------------------
 
 def test_a_clock_jump_back_resets_the_simulated_parts_and_now_stays_answerable():
     world = World(OCEAN, POOL)
