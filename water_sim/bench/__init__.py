@@ -21,6 +21,8 @@ class BenchResult:
     note: str = ""
     extra: dict = field(default_factory=dict)
     """More measured values of the row (e.g. rates), added to its JSON object."""
+    unit: str = "ms"
+    """Of median_ms in the text form (the soak's rows report MB/min, Hz)."""
 
     def as_json(self) -> str:
         return json.dumps({"bench": self.bench, "n": self.n, "median_ms": round(self.median_ms, 4),
@@ -34,7 +36,7 @@ class BenchResult:
         else:
             ref = (f"reference {self.reference_median_ms:9.3f} ms   "
                    f"speed-up {self.reference_median_ms / self.median_ms:6.1f}x")
-        return f"{self.bench:<18} n={self.n:<7} {self.median_ms:9.3f} ms   {ref}   {self.note}".rstrip()
+        return f"{self.bench:<18} n={self.n:<7} {self.median_ms:9.3f} {self.unit}   {ref}   {self.note}".rstrip()
 
 
 def median_ms(fn: Callable[[int], object], repeats: int, warmup: int = 2) -> float:

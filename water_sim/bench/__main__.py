@@ -1,11 +1,12 @@
-"""``python -m water_sim.bench <what> [--json] [--repeats N]``."""
+"""``python -m water_sim.bench <what> [--json] [--repeats N] [--sizes ...] [--minutes M]``."""
 import argparse
+import functools
 import sys
 
-from water_sim.bench import node, ocean, optics, pool, scene, sph
+from water_sim.bench import node, ocean, optics, pool, scene, soak, sph
 
 BENCHES = {"ocean": ocean.run, "node": node.run, "pool": pool.run, "sph": sph.run, "optics": optics.run,
-           "scene": scene.run}
+           "scene": scene.run, "soak": soak.run}
 
 
 def main(argv=None) -> int:
@@ -14,8 +15,12 @@ def main(argv=None) -> int:
     parser.add_argument("--json", action="store_true", help="one JSON object per line")
     parser.add_argument("--repeats", type=int, default=None, help="timed repeats per size (default: per size)")
     parser.add_argument("--sizes", type=int, nargs="*", default=None, help="grid sizes to run (default: all)")
+    parser.add_argument("--minutes", type=float, default=1.0, help="soak: how long the scene runs (default 1)")
     args = parser.parse_args(argv)
-    for result in BENCHES[args.what](repeats=args.repeats, sizes=args.sizes):
+    bench = BENCHES[args.what]
+    if args.what == "soak":
+        bench = functools.partial(bench, minutes=args.minutes)
+    for result in bench(repeats=args.repeats, sizes=args.sizes):
         print(result.as_json() if args.json else result.as_text(), flush=True)
     return 0
 
