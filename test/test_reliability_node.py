@@ -202,6 +202,21 @@ def test_a_heavy_change_is_refused_with_its_estimate_and_an_allowed_one_can_be_u
     n.healthy(30.0, probe)
 
 
+def test_the_sros2_policy_lists_exactly_the_nodes_topics_and_services(pool_node):
+    """config/sros2/water_sim_policy.xml grants the node what it uses, no more and no less."""
+    import xml.etree.ElementTree as ET
+    profile = ET.parse(ROOT / "config" / "sros2" / "water_sim_policy.xml").find(
+        ".//enclave[@path='/water_sim/ocean_node']/profiles/profile")
+    absolute = lambda name: name if name.startswith("/") else "/" + name   # noqa: E731 - profile ns is "/"
+    publish = {absolute(t.text) for t in profile.findall("topics[@publish='ALLOW']/topic")}
+    reply = {absolute(t.text) for t in profile.findall("services[@reply='ALLOW']/service")}
+    graph = pool_node.client.node
+    pool_node.client.spin_until(lambda: False, 1.0)
+    published = {name for name, _ in graph.get_publisher_names_and_types_by_node("ocean_node", "/")}
+    served = {name for name, _ in graph.get_service_names_and_types_by_node("ocean_node", "/")}
+    assert published == publish and served == reply
+
+
 def test_a_huge_request_is_refused_and_the_node_goes_on(pool_node):
     n = pool_node
     size = 1_000_001

@@ -38,14 +38,16 @@ NEIGHBOUR_CELL_BYTES = 16
 """Per cell of the particle neighbour grid (start and count indices)."""
 
 # Time (seconds) -------------------------------------------------------------------------------------------------
-FFT_SECONDS_PER_CELL_LOG2 = 12e-9
-"""An FFT frame (grid and height map): measured 9.6-10.9 ns per node and log2 N."""
-WAVE_SUM_SECONDS_PER_CELL_WAVE = {"gerstner": 7e-9, "sinusoid": 3.5e-9}
-"""A wave-sum frame per node and wave: measured Gerstner 6.4-6.6 ns, sinusoid 1.7-3.0 ns."""
-MESSAGE_SECONDS_PER_CELL = 40e-9
-"""Converting one node into its messages (measured 13-20 ns) and serialising them on publish."""
-HEIGHT_FIELD_SECONDS_PER_CELL_STEP = 1e-9
-"""One height-field step per cell (measured 0.5-0.64 ns)."""
+FFT_SECONDS_PER_CELL_LOG2 = 16e-9
+"""An FFT frame (grid and height map): measured 9.6-10.9 ns per node and log2 N on the quiet machine, ~1.5x that
+in the running node (its stats: 10-12 ms at 256^2)."""
+WAVE_SUM_SECONDS_PER_CELL_WAVE = {"gerstner": 10e-9, "sinusoid": 3.5e-9}
+"""A wave-sum frame per node and wave: measured Gerstner 6.4-6.6 ns, sinusoid 1.7-3.0 ns (quiet), with the same
+margin."""
+MESSAGE_SECONDS_PER_CELL = 60e-9
+"""Converting one node into its messages (measured 13-20 ns) and serialising them on publish (about as much)."""
+HEIGHT_FIELD_SECONDS_PER_CELL_STEP = 1.5e-9
+"""One height-field step per cell (measured 0.5-0.64 ns quiet)."""
 HEIGHT_FIELD_CFL = 0.5
 """The height field's step is this Courant number times res / sqrt(g depth) (surfaces/heightfield.py)."""
 

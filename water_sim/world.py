@@ -35,6 +35,8 @@ MAX_CLOCK_JUMP = 1.0
 their state at the new time (as after a pause), instead of computing hours of steps in one tick."""
 MAX_SPH_LAG = 1.0
 """s: when the particle fluid lags the clock by more than this it drops the lag (carries on at the clock's time)."""
+SPH_SLICE_S = 0.02
+"""s: the particle fluid steps in slices of this much wall time, releasing its lock between them."""
 MAX_BODIES = 64
 """Floating bodies in the whole world: each costs a surface sample per step (a hostile client cannot add more)."""
 POOL_SAMPLE_WINDOW = 0.1
@@ -402,27 +404,35 @@ class World:
 
     def step_sph(self, now: float, max_wall_s: float | None = None) -> ParticleSnapshot | None:
         """Advance the particle fluid towards clock time ``now``, spending at most ``max_wall_s`` of wall time
-        (it then lags, and says so in ``behind_s``); the first step after a (re)start shows simulated time 0."""
+        (it then lags, and says so in ``behind_s``); the first step after a (re)start shows simulated time 0. The
+        work runs in slices of SPH_SLICE_S with the lock released between them, so a request aimed at the fluid
+        waits for one slice, not for the whole advance."""
         now = validate_time(now)
-        with self._sph_lock:
-            parts = self._parts
-            fluid = parts.sph
-            if fluid is None:
-                return None
-            start = time.perf_counter()
-            target = parts.sph_clock.target(now)
-            if self._paused_at is None and target > fluid.t:
-                fluid.advance_to(target, max_wall_s=max_wall_s)
+        start = time.perf_counter()
+        deadline = None if max_wall_s is None else start + max_wall_s
+        while True:
+            with self._sph_lock:
+                parts = self._parts
+                fluid = parts.sph
+                if fluid is None:
+                    return None
+                target = parts.sph_clock.target(now)
+                left = None if deadline is None else deadline - time.perf_counter()
+                if self._paused_at is None and target > fluid.t and (left is None or left > 0):
+                    steps = fluid.advance_to(target, max_wall_s=SPH_SLICE_S if left is None else
+                                             min(SPH_SLICE_S, left))
+                    if steps and fluid.behind_s > 0 and not fluid.failed:
+                        continue   # more to do: let a waiting request in first
                 if fluid.behind_s > MAX_SPH_LAG and not fluid.failed:   # it cannot keep up: drop the lag
                     self.clock_events["sph_dropped_s"] += fluid.behind_s
                     parts.sph_clock.resume(fluid.behind_s)
                     fluid.behind_s = 0.0
-            return ParticleSnapshot(
-                t=parts.sph_clock.clock_time(fluid.t), positions=fluid.positions.astype(np.float32),
-                velocities=fluid.velocities.astype(np.float32), density=fluid.density.astype(np.float32),
-                pressure=fluid.pressure.astype(np.float32), density_error=fluid.density_error(),
-                behind_s=float(fluid.behind_s), failed=fluid.failed,
-                compute_ms=1e3 * (time.perf_counter() - start))
+                return ParticleSnapshot(
+                    t=parts.sph_clock.clock_time(fluid.t), positions=fluid.positions.astype(np.float32),
+                    velocities=fluid.velocities.astype(np.float32), density=fluid.density.astype(np.float32),
+                    pressure=fluid.pressure.astype(np.float32), density_error=fluid.density_error(),
+                    behind_s=float(fluid.behind_s), failed=fluid.failed,
+                    compute_ms=1e3 * (time.perf_counter() - start))
 
     @staticmethod
     def _ocean_surface_for_bodies(parts: _Parts):
