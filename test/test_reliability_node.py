@@ -17,6 +17,7 @@ from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from nav_msgs.msg import MapMetaData
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import GetParameters, SetParameters
 from rosgraph_msgs.msg import Clock
@@ -223,6 +224,32 @@ def test_a_huge_request_is_refused_and_the_node_goes_on(pool_node):
     response = n.call(n.sample, sample_request("ocean", np.zeros(size), np.zeros(size)), timeout=60)
     assert not response.success and "too many points" in response.message
     n.healthy(30.0)
+
+
+def test_every_frame_matches_the_grid_info_stamped_at_or_before_it_through_rapid_size_changes(pool_node):
+    """grid_info carried no frame stamp: 107 of ~1650 frames could not be matched to their grid during 100 rapid
+    size changes. Now grid_info is sent before the first frame of a new geometry with that frame's stamp."""
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    n = pool_node
+    infos = Latest()
+    latched = QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    n.client.node.create_subscription(MapMetaData, "ocean/grid_info", infos, latched)
+    first = len(n.heights.messages)
+    for k in range(100):
+        size = (64, 128, 96)[k % 3]
+        n.call(n.set_parameters, SetParameters.Request(parameters=[ros_parameter("ocean.grid_size", size)]))
+        n.client.spin_until(lambda: False, 0.03)
+    n.call(n.set_parameters, SetParameters.Request(parameters=[ros_parameter("ocean.grid_size", 256)]))
+    n.client.spin_until(lambda: False, 1.0)
+    grids = sorted((messages.seconds_from_stamp(m.map_load_time), (m.height, m.width)) for m in infos.messages)
+    frames = n.heights.messages[first:]
+    assert len(frames) > 100 and len(grids) > 50
+    mismatched = 0
+    for frame in frames:
+        t = messages.seconds_from_stamp(frame.header.stamp)
+        earlier = [shape for stamp, shape in grids if stamp <= t]
+        mismatched += not earlier or earlier[-1] != (frame.height, frame.width)
+    assert mismatched == 0, f"{mismatched} of {len(frames)} frames do not match their grid_info"
 
 
 # --- fuzzing: every service request and every parameter -------------------------------------------------------------

@@ -156,6 +156,7 @@ class OceanNode(Node):
         self._next_log = -math.inf
         self._grid_published = {}   # surface -> geometry of its last grid_info
         self._sph_failed = None
+        self._sph_dropped_logged = 0.0
         self._waiting_logged = False
         self._last_tick = None   # the clock at the last frame
         # Before the timer starts: the first frame and every enabled model's first step (numba kernels load from
@@ -384,6 +385,12 @@ class OceanNode(Node):
             if state.failed:
                 self.get_logger().error(f"the particle fluid stopped: {state.failed}; its state is held (reset, or "
                                         f"change an sph.* parameter, to start it again)")
+        dropped = self._world.clock_events["sph_dropped_s"]
+        if dropped > self._sph_dropped_logged:
+            self.get_logger().warning(f"the particle fluid cannot keep up with the clock: {dropped:.1f} s dropped so "
+                                      f"far (it carries on at the clock's time; a coarser sph.particle_spacing or "
+                                      f"another sph.solver keeps up)", throttle_duration_sec=10.0)
+            self._sph_dropped_logged = dropped
         if state is not None:
             self._particles_pub.publish(messages.particle_cloud(
                 state.positions, state.velocities, state.density, state.pressure,
