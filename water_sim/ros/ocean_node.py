@@ -282,11 +282,12 @@ class OceanNode(Node):
             self._publish_stats(now, "clock stopped")
             return
         self._last_tick = now
+        resets = self._world.clock_events["jumps_back"]
         event = self._world.follow_clock(now)
         if event is not None:
             self.get_logger().warning(event)
             self._invalidate()
-            if self._script is not None and "back" in event:
+            if self._script is not None and self._world.clock_events["jumps_back"] > resets:   # a reset world
                 self._script.restart()
                 self._script_start = None
         period = 1.0 / self._values["publish_rate"]
