@@ -298,3 +298,19 @@ def test_a_particle_fluid_that_cannot_keep_up_drops_its_lag():
     assert state.behind_s == 0.0 and world.clock_events["sph_dropped_s"] > MAX_SPH_LAG
     state = world.step_sph(5.02, max_wall_s=5.0)
     assert state.behind_s <= MAX_SPH_LAG
+
+
+@pytest.mark.parametrize("model", ["fft", "gerstner", "sinusoid"])
+def test_depths_near_zero_are_refused_and_the_shallowest_allowed_is_finite(model):
+    """ocean.depth 1e-300 .. 1e-3 m was accepted and made the FFT and Gerstner oceans NaN; the range now starts at
+    1 cm (0 = deep water), where every spectrum's ocean is finite."""
+    from water_sim.surfaces.sea_state import SeaState
+    for depth in (1e-300, 1e-10, 1e-3):
+        with pytest.raises(ValueError, match="depth"):
+            SeaState(depth=depth)
+    for spectrum in ("phillips", "pierson_moskowitz", "jonswap", "jonswap_dnv"):
+        ocean = build_ocean(OceanConfig(model=model, grid_size=32, patch_size=64.0,
+                                        sea_state=SeaState(depth=0.01, spectrum=spectrum)))
+        grid = ocean.grid(3.0)
+        sample = ocean.sample(np.array([1.0, -5.0]), np.array([2.0, 7.0]), 3.0)
+        assert np.isfinite(grid.z).all() and np.isfinite(grid.normal_z).all() and np.isfinite(sample.z).all()

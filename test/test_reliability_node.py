@@ -405,6 +405,8 @@ def test_eight_concurrent_clients_are_all_answered_under_full_load(scene_node):
                      (n.create_client(GetParameters, "ocean_node/get_parameters"),
                       lambda i: GetParameters.Request(names=["ocean.grid_size"]))]
             remove = n.create_client(RemoveBody, "remove_body")
+            for service in [c for c, _ in calls] + [remove]:   # discovery is not part of a call's round trip
+                assert service.wait_for_service(timeout_sec=60.0)
             for i in range(200):
                 service, make = calls[i % len(calls)]
                 start = time.perf_counter()
