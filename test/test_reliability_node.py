@@ -153,7 +153,7 @@ def test_services_and_parameters_answer_within_the_bound_while_frames_run(pool_n
     """Services starved behind the publish timer (disturb p50 5.1 s at 256^2 / 30 Hz, get_parameters 7.6 s)."""
     n = pool_node
     latencies = {"disturb": [], "get_parameters": [], "set_parameters": []}
-    for k in range(20):
+    for k in range(40):   # p95 of 40: two slow answers allowed (a garbage collection, a DDS resend)
         for name, service, request in (
                 ("disturb", n.disturb, Disturb.Request(target="pool", x=5.0, y=3.0, radius=0.3, strength=0.001)),
                 ("get_parameters", n.get_parameters, GetParameters.Request(names=["ocean.wind_speed"])),
@@ -165,6 +165,7 @@ def test_services_and_parameters_answer_within_the_bound_while_frames_run(pool_n
     n.call(n.set_parameters, SetParameters.Request(parameters=[ros_parameter("ocean.wind_speed", 10.0)]))
     for name, values in latencies.items():
         p95 = float(np.percentile(values, 95))
+        print(f"{name}: p50 {1e3 * np.median(values):.1f} ms, p95 {1e3 * p95:.1f} ms")
         assert p95 <= LATENCY_P95_S, f"{name}: p95 {1e3 * p95:.0f} ms over {1e3 * LATENCY_P95_S:.0f} ms"
 
 
@@ -199,6 +200,10 @@ def test_a_heavy_change_is_refused_with_its_estimate_and_an_allowed_one_can_be_u
     result = n.call(n.set_parameters, SetParameters.Request(parameters=[ros_parameter("ocean.grid_size", 256)]))
     undo_s = time.perf_counter() - start
     assert result.results[0].successful
+    print(f"grid 1024: get_parameters p50 {1e3 * np.median(latencies):.1f} ms, p95 "
+          f"{1e3 * np.percentile(latencies, 95):.1f} ms; undo {1e3 * undo_s:.0f} ms")
+    # Frames of ~0.3 s here hold the GIL between their numba kernels (Python glue, message conversion): twice the
+    # bound of the quiet case, and the undo answers well within a second.
     assert float(np.percentile(latencies, 95)) <= 2 * LATENCY_P95_S and undo_s < 2.0, (latencies, undo_s)
     n.healthy(30.0, probe)
 
