@@ -16,10 +16,11 @@ def main(argv=None) -> int:
     parser.add_argument("--repeats", type=int, default=None, help="timed repeats per size (default: per size)")
     parser.add_argument("--sizes", type=int, nargs="*", default=None, help="grid sizes to run (default: all)")
     parser.add_argument("--minutes", type=float, default=1.0, help="soak: how long the scene runs (default 1)")
+    parser.add_argument("--record", default=None, help="soak: also save the scene to this Rerun file")
     args = parser.parse_args(argv)
     bench = BENCHES[args.what]
     if args.what == "soak":
-        bench = functools.partial(bench, minutes=args.minutes)
+        bench = functools.partial(bench, minutes=args.minutes, record=args.record)
     for result in bench(repeats=args.repeats, sizes=args.sizes):
         print(result.as_json() if args.json else result.as_text(), flush=True)
     return 0

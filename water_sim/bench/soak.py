@@ -45,7 +45,8 @@ def growth_per_minute(times_s, values) -> float:
     return float(np.polyfit(t[keep] / 60.0, v[keep], 1)[0])
 
 
-def run(repeats: int | None = None, sizes=None, minutes: float = 1.0):
+def run(repeats: int | None = None, sizes=None, minutes: float = 1.0, record: str | None = None):
+    """``record``: also save the scene to this Rerun file (rerun.mode save, bounded by rerun.max_mb)."""
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
     from rclpy.context import Context
@@ -59,8 +60,10 @@ def run(repeats: int | None = None, sizes=None, minutes: float = 1.0):
     executable = Path(sys.executable).with_name("ocean_node")
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=str(DOMAIN_ID))
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    proc = subprocess.Popen([str(executable), "--ros-args", "--params-file", str(root / "config" / "test_scene.yaml")],
-                            env=env, stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT)
+    command = [str(executable), "--ros-args", "--params-file", str(root / "config" / "test_scene.yaml")]
+    if record:
+        command += ["-p", "rerun.mode:=save", "-p", f"rerun.path:={record}"]
+    proc = subprocess.Popen(command, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT)
     context = Context()
     rclpy.init(context=context, domain_id=DOMAIN_ID)
     node = rclpy.create_node("soak_client", context=context)
@@ -130,7 +133,8 @@ def run(repeats: int | None = None, sizes=None, minutes: float = 1.0):
     yield BenchResult("soak_rss", minutes, growth, None, len(records),
                       f"MB/min after the first minute; RSS {rss[0] if rss else float('nan'):.0f} -> "
                       f"{rss[-1] if rss else float('nan'):.0f} MB", {"start_mb": rss[0] if rss else None,
-                                                                     "end_mb": rss[-1] if rss else None}, "MB/min")
+                                                                     "end_mb": rss[-1] if rss else None,
+                                                                     "rss_mb": [round(v) for v in rss]}, "MB/min")
     for topic in TOPICS:
         rates = [r[topic] for r in records]
         yield BenchResult(f"soak_rate_{topic.replace('/', '_')}", minutes,
