@@ -6,7 +6,8 @@ frame time exceeds ``Limits`` is refused with the estimate, so no client, howeve
 allocate beyond them. The limits are read at start only (a client cannot raise them).
 
 The estimates are linear cost models whose coefficients were measured on the reference machine (2 cores, numba
-parallel, docs/performance.md, section Budgets) and rounded up; they bound, they do not predict to the percent.
+parallel, docs/performance.md, section Budgets) and rounded up: measured frames came out at 0.55-1.2x of the
+estimate (two runs of the budget bench), memory at 0.55-0.9x; they size a configuration, not predict it.
 ``python -m water_sim.bench budget`` compares them with measured values on the machine at hand.
 """
 from __future__ import annotations

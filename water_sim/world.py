@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 import threading
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -193,8 +194,10 @@ class World:
         same_ocean = old is not None and old.config.ocean == config.ocean
         if same_ocean:
             ocean, query_ocean = old.ocean, old.query_ocean
-        else:
-            ocean, query_ocean = build_ocean(config.ocean), build_ocean(config.ocean)
+        else:   # the two instances in parallel: a parameter change answers sooner (32 -> 23 ms at 256^2 here)
+            with ThreadPoolExecutor(max_workers=1) as helper:
+                query_build = helper.submit(build_ocean, config.ocean)
+                ocean, query_ocean = build_ocean(config.ocean), query_build.result()
         if keep and config.ripples == old.config.ripples and (same_ocean or old.ocean.geometry == ocean.geometry):
             ripples = old.ripples
         else:

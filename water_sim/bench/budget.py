@@ -45,6 +45,10 @@ def run(repeats: int | None = None, sizes=None):
     from water_sim.ros import messages  # noqa: F401 - imported before memory is traced (rclpy's own objects)
 
     repeats = repeats or 7
+    # One-time loading (numba kernels from their cache, FFT plans' wisdom) is the process's, not a configuration's.
+    for change in CASES.values():
+        warm = groups.world_config_from({**groups.defaults(), **change, "ocean.grid_size": 16})
+        _frame(World(warm.ocean, warm.pool, warm.ripples, warm.sph), 0.0)
     for name, change in CASES.items():
         config = groups.world_config_from(dict(groups.defaults(), **change))
         estimate = budget.estimate(config, RATE)
