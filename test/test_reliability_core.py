@@ -279,6 +279,19 @@ def test_a_clock_jump_forward_is_not_simulated_and_the_state_carries_on():
     assert world.follow_clock(later + 0.5 * MAX_CLOCK_JUMP) is None   # an ordinary step is simulated
 
 
+def test_a_jump_forward_while_paused_is_skipped_once():
+    world = World(OCEAN, POOL)
+    for t in (10.0, 10.1):
+        world.follow_clock(t)
+        world.step_pool(t)
+    world.set_paused(True, 10.1)
+    world.follow_clock(5000.0)
+    world.set_paused(False, 5000.0)
+    world.follow_clock(5000.5)
+    snapshot = world.step_pool(5000.5)
+    assert snapshot.t == pytest.approx(5000.5, abs=world.pool.time_step + 1e-6)   # it goes on at the clock
+
+
 def test_a_stopped_clock_holds_the_state():
     world = World(OCEAN, POOL)
     world.follow_clock(1.0)

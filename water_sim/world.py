@@ -336,7 +336,8 @@ class World:
         if now - last > MAX_CLOCK_JUMP:
             self.clock_events["jumps_forward"] += 1
             with self._lock, self._step_lock, self._pool_lock, self._sph_lock:
-                self._shift_clocks(now - last)
+                if self._paused_at is None:   # while paused, resuming skips the whole gap once
+                    self._shift_clocks(now - last)
             return (f"the clock jumped forward by {now - last:.3f} s (> {MAX_CLOCK_JUMP:g} s): simulated parts carry "
                     f"on from their state at the new time")
         return None
