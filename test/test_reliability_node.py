@@ -512,16 +512,17 @@ def test_clock_faults_are_survived_and_reported(tmp_path):
         run_clock(pool_t)
         now = client.call(sample, sample_request("pool", [5.0], [3.0]))
         assert now.success, now.message
+        def counted(key):   # stats come once a second: wait for one that counts the event
+            values = lambda: {kv.key: kv.value for kv in stats.last.status[0].values} if stats.last else {}  # noqa: E731
+            return client.spin_until(lambda: int(values().get(key, 0)) >= 1, 5.0)
+
         run_clock([pool_t[-1] + 5000.0 + k * 0.05 for k in range(10)])    # a jump forward
-        status = {kv.key: kv.value for kv in stats.last.status[0].values}
-        assert int(status["clock_jumps_forward"]) >= 1
+        assert counted("clock_jumps_forward")
         before = len(heights.messages)
         run_clock([published[-1]] * 10)                                    # a stopped clock
         assert len(heights.messages) - before <= 1
         run_clock([10.0 + k * 0.05 for k in range(30)])                   # a jump back: a simulator reset
-        client.spin_until(lambda: False, 1.5)
-        status = {kv.key: kv.value for kv in stats.last.status[0].values}
-        assert int(status["clock_jumps_back"]) >= 1
+        assert counted("clock_jumps_back")
         now = client.call(sample, sample_request("pool", [5.0], [3.0]))
         assert now.success and 10.0 <= messages.seconds_from_stamp(now.stamp) <= 12.0, now.message
         stamps = [messages.seconds_from_stamp(m.header.stamp) for m in heights.messages]
