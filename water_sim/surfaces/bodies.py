@@ -180,8 +180,9 @@ class BodySystem:
         if max(abs(position[0]), abs(position[1])) > MAX_COORDINATE or abs(position[2]) > MAX_BODY_HEIGHT:
             raise ValueError(f"position must lie within |x|, |y| <= {MAX_COORDINATE:g} m and |z| <= "
                              f"{MAX_BODY_HEIGHT:g} m, got {position.tolist()}")
-        if float(np.linalg.norm(velocity)) > MAX_BODY_SPEED:
-            raise ValueError(f"speed must be <= {MAX_BODY_SPEED:g} m/s, got {float(np.linalg.norm(velocity)):g}")
+        speed = math.hypot(*velocity)   # no overflow for any finite components
+        if speed > MAX_BODY_SPEED:
+            raise ValueError(f"speed must be <= {MAX_BODY_SPEED:g} m/s, got {speed:g}")
         body = RigidBody(str(name), shape, size, density, position, velocity)
         geometry = self.surface.geometry
         if max(body.half_extent[:2]) * 2.0 > min(geometry.size):

@@ -117,7 +117,8 @@ def draw_components(sea_state: SeaState, count: int, n: int, patch_size: float, 
     if positive.size < count:
         raise ValueError(f"the spectrum has only {positive.size} non-zero lattice waves, {count} requested")
     u = lattice_uniforms(seed, m_grid.ravel()[positive], n_grid.ravel()[positive], 3)
-    keys = np.log(u) / weights[positive]
+    with np.errstate(over="ignore"):   # a weight so small that its key is -inf: drawn last, the right order
+        keys = np.log(u) / weights[positive]
     chosen = positive[np.argsort(-keys, kind="stable")[:count]]
     dk = 2.0 * math.pi / patch_size
     kx = m_grid.ravel()[chosen] * dk
