@@ -630,6 +630,22 @@ def use_large_message_profile() -> None:
             os.environ["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(profile)
 
 
+def _drain(executor, timeout: float) -> None:
+    """Let the callbacks already handed to the executor's threads run to their end (before the node is destroyed
+    under them) and collect their outcome: rclpy keeps these tasks in ``_futures``, and one whose exception is never
+    collected prints "exception was never retrieved" at exit."""
+    tasks = list(getattr(executor, "_futures", ()))
+    deadline = time.monotonic() + timeout
+    while any(not task.done() for task in tasks) and time.monotonic() < deadline:
+        time.sleep(0.01)
+    for task in tasks:
+        if task.done():
+            try:
+                task.result()
+            except Exception:   # noqa: BLE001, S110 - the node is stopping; its callbacks report their own errors
+                pass
+
+
 def main(args=None) -> int:
     """Spin until SIGINT/SIGTERM; then stop in order: no new work, running callbacks finish, node, context.
     rclpy's own signal handler would shut the context down under running callbacks (their publish then fails,
@@ -654,6 +670,7 @@ def main(args=None) -> int:
         if node is not None:
             node.close()
         if executor is not None:
+            _drain(executor, SHUTDOWN_WAIT_S)
             executor.shutdown(timeout_sec=SHUTDOWN_WAIT_S)
         if node is not None:
             node.destroy_node()
