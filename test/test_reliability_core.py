@@ -277,6 +277,7 @@ def test_a_clock_jump_forward_is_not_simulated_and_the_state_carries_on():
     assert snapshot.t == pytest.approx(later, abs=world.pool.time_step + 1e-6)
     assert len(world.bodies()) == 2 and world.clock_events["jumps_forward"] == 1
     assert world.follow_clock(later + 0.5 * MAX_CLOCK_JUMP) is None   # an ordinary step is simulated
+    assert world.follow_clock(later + 0.5 * MAX_CLOCK_JUMP + 20.0, period=10.0) is None   # a 0.1 Hz tick too
 
 
 def test_a_jump_forward_while_paused_is_skipped_once():

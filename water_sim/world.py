@@ -31,9 +31,10 @@ SPH = "sph"
 POOL_BOUNDARIES = ("reflect", "absorb")
 OCEAN_BODY_STEP = 0.05
 """s: step of the bodies floating on the ocean."""
-MAX_CLOCK_JUMP = 1.0
-"""s: a clock step forward larger than this between two ticks is not simulated: the simulated parts carry on from
-their state at the new time (as after a pause), instead of computing hours of steps in one tick."""
+MAX_CLOCK_JUMP = 5.0
+"""s: a clock step forward larger than this (or than three tick periods, at low publish rates) between two ticks
+is not simulated: the simulated parts carry on from their state at the new time (as after a pause), instead of
+computing hours of steps in one tick. Below it a late tick or a fast simulator clock is simulated in full."""
 MAX_SPH_LAG = 1.0
 """s: when the particle fluid lags the clock by more than this it drops the lag (carries on at the clock's time)."""
 SPH_SLICE_S = 0.02
@@ -320,11 +321,13 @@ class World:
                 self._shift_clocks(max(0.0, now - self._paused_at))   # the simulated bodies go on where they stopped
                 self._paused_at = None
 
-    def follow_clock(self, now: float) -> str | None:
-        """Call once per tick with the clock. A jump back (a simulator reset) resets the simulated parts (as
-        ``reset``); a jump forward by more than MAX_CLOCK_JUMP is not simulated (they carry on from their state at
-        the new time); a stopped clock holds the state. Returns what was done, None when nothing was needed."""
+    def follow_clock(self, now: float, period: float = 0.0) -> str | None:
+        """Call once per tick (of ``period`` seconds) with the clock. A jump back (a simulator reset) resets the
+        simulated parts (as ``reset``); a jump forward by more than max(MAX_CLOCK_JUMP, 3 periods) is not
+        simulated (they carry on from their state at the new time); a stopped clock holds the state. Returns what
+        was done, None when nothing was needed."""
         now = validate_time(now)
+        bound = max(MAX_CLOCK_JUMP, 3.0 * float(period))
         last, self._clock_seen = self._clock_seen, now
         if last is None:
             return None
@@ -333,13 +336,13 @@ class World:
             self.reset()
             return (f"the clock went back from {last:.3f} s to {now:.3f} s: simulated parts reset to rest, bodies "
                     f"removed")
-        if now - last > MAX_CLOCK_JUMP:
+        if now - last > bound:
             self.clock_events["jumps_forward"] += 1
             with self._lock, self._step_lock, self._pool_lock, self._sph_lock:
                 if self._paused_at is None:   # while paused, resuming skips the whole gap once
                     self._shift_clocks(now - last)
-            return (f"the clock jumped forward by {now - last:.3f} s (> {MAX_CLOCK_JUMP:g} s): simulated parts carry "
-                    f"on from their state at the new time")
+            return (f"the clock jumped forward by {now - last:.3f} s (> {bound:g} s): simulated parts carry on "
+                    f"from their state at the new time")
         return None
 
     def _shift_clocks(self, gap: float) -> None:

@@ -283,7 +283,7 @@ class OceanNode(Node):
             return
         self._last_tick = now
         resets = self._world.clock_events["jumps_back"]
-        event = self._world.follow_clock(now)
+        event = self._world.follow_clock(now, 1.0 / self._values["publish_rate"])
         if event is not None:
             self.get_logger().warning(event)
             self._invalidate()
