@@ -223,7 +223,12 @@ def test_the_default_and_the_shipped_configurations_fit_the_budget():
 
 def test_memory_estimates_bound_what_is_allocated():
     """The budget's estimate is an upper bound of what building the parts allocates (tracemalloc counts numpy's
-    buffers), so a configuration within limits.memory_mb does not exceed it through the parts."""
+    buffers), so a configuration within limits.memory_mb does not exceed it through the parts. One-time loading
+    (numba kernels from their cache, FFT wisdom) is the process's: done first, on a tiny world of each kind."""
+    tiny = World(OceanConfig(grid_size=16, patch_size=16.0), PoolConfig(size_x=1.0, size_y=1.0),
+                 sph_config=SPHConfig(dimensions=3, particle_spacing=0.05, tank_length=0.5, tank_width=0.25,
+                                      tank_height=0.3, column_width=0.15, column_height=0.15))
+    tiny.step(1.0), tiny.step_pool(1.0), tiny.step_sph(1.0, max_wall_s=0.1)
     for config in (groups.world_config_from(dict(groups.defaults(), **{"ocean.grid_size": 512})),
                    groups.world_config_from(dict(groups.defaults(), **{"pool.enabled": True,
                                                                          "pool.resolution": 0.02})),
