@@ -139,6 +139,20 @@ def test_a_body_with_an_extreme_aspect_ratio_is_refused_before_its_footprint_is_
     assert MAX_FOOTPRINT_COLUMNS <= 128 * 128
 
 
+def test_the_columns_under_all_bodies_are_bounded():
+    """64 bodies of the largest footprint would make each body step sample ~1e6 points; the total is bounded."""
+    from water_sim.surfaces.bodies import MAX_TOTAL_FOOTPRINT_COLUMNS
+    world = World(OceanConfig(grid_size=32, patch_size=1024.0))
+    spawned = 0
+    with pytest.raises(ValueError, match="footprint columns"):
+        for k in range(MAX_BODIES):
+            world.spawn_body("ocean", "box", (100.0, 0.8, 0.5), 500.0, (0.0, 20.0 * k - 400.0, 0.0), (0, 0, 0), "",
+                             0.0)
+            spawned += 1
+    columns = sum(world._ocean_bodies.footprint_columns(b) for b in world._ocean_bodies.bodies.values())
+    assert 1 <= spawned < MAX_BODIES and columns <= MAX_TOTAL_FOOTPRINT_COLUMNS
+
+
 def test_the_world_holds_at_most_max_bodies():
     world = World(OCEAN, POOL)
     for k in range(MAX_BODIES):

@@ -54,6 +54,9 @@ MAX_BODY_HEIGHT = 1e4            # m: |z| of a spawned body's centre
 MAX_FOOTPRINT_COLUMNS = 128 * 128
 """Columns under one body: each body step samples the surface there, so an extreme aspect ratio (a 1000 m x 1 cm
 box, whose footprint cells follow its short side) is refused rather than sampling millions of points a step."""
+MAX_TOTAL_FOOTPRINT_COLUMNS = 2 * MAX_FOOTPRINT_COLUMNS
+"""Columns under all bodies of one system: what one body step samples (~20 ms on a 256^2 FFT ocean here), so many
+bodies cannot slow the frames without bound either."""
 
 
 @dataclass
@@ -194,6 +197,10 @@ class BodySystem:
         if columns > MAX_FOOTPRINT_COLUMNS:
             raise ValueError(f"body ({size.tolist()}) would need {columns} footprint columns > "
                              f"{MAX_FOOTPRINT_COLUMNS} (its aspect ratio is too extreme)")
+        total = columns + sum(self.footprint_columns(other) for other in self._bodies.values())
+        if total > MAX_TOTAL_FOOTPRINT_COLUMNS:
+            raise ValueError(f"the bodies on this surface would need {total} footprint columns > "
+                             f"{MAX_TOTAL_FOOTPRINT_COLUMNS} (each body step samples them all); remove some")
         if self.coupled and not self.surface.contains(position[0], position[1]):
             raise ValueError(f"body centre ({position[0]}, {position[1]}) lies outside the pool")
         if body.bottom < self.floor:
