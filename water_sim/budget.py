@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 
 from water_sim.config.schema import check_settings, setting
 from water_sim.constants import GRAVITY
+from water_sim.surfaces.heightfield import default_time_step, grid_shape
 
 MIB = 1024 * 1024
 
@@ -47,10 +48,8 @@ WAVE_SUM_SECONDS_PER_CELL_WAVE = {"gerstner": 10e-9, "sinusoid": 3.5e-9}
 margin."""
 MESSAGE_SECONDS_PER_CELL = 60e-9
 """Converting one node into its messages (measured 13-20 ns) and serialising them on publish (about as much)."""
-HEIGHT_FIELD_SECONDS_PER_CELL_STEP = 1.5e-9
-"""One height-field step per cell (measured 0.5-0.64 ns quiet)."""
-HEIGHT_FIELD_CFL = 0.5
-"""The height field's step is this Courant number times res / sqrt(g depth) (surfaces/heightfield.py)."""
+HEIGHT_FIELD_SECONDS_PER_CELL_STEP = 1.9e-9
+"""One height-field step per cell (measured 0.5-0.64 ns quiet; the margin of the other coefficients)."""
 
 
 @dataclass(frozen=True)
@@ -87,12 +86,8 @@ class Estimate:
                 f"{1e3 * self.frame_total:.0f} ms per frame ({time or 'all parts < 1 ms'})")
 
 
-def _height_field_cells(size_x: float, size_y: float, resolution: float) -> float:
-    return math.ceil(size_x / resolution) * math.ceil(size_y / resolution)
-
-
 def _height_field_step(resolution: float, depth: float) -> float:
-    return HEIGHT_FIELD_CFL * resolution / math.sqrt(GRAVITY * depth)
+    return default_time_step(resolution, math.sqrt(GRAVITY * depth))
 
 
 def estimate(config, publish_rate: float) -> Estimate:
@@ -116,7 +111,7 @@ def estimate(config, publish_rate: float) -> Estimate:
         frame["ripples"] = n * n * steps * HEIGHT_FIELD_SECONDS_PER_CELL_STEP
     if config.pool is not None:
         pool = config.pool
-        n = _height_field_cells(pool.size_x, pool.size_y, pool.resolution)
+        n = math.prod(grid_shape(pool.size_x, pool.size_y, pool.resolution))
         memory["pool"] = n * (HEIGHT_FIELD_BYTES_PER_CELL + MESSAGE_COPIES * MESSAGE_BYTES_PER_CELL)
         steps = math.ceil(period / _height_field_step(pool.resolution, pool.depth))
         frame["pool"] = n * steps * HEIGHT_FIELD_SECONDS_PER_CELL_STEP

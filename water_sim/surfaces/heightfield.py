@@ -50,6 +50,16 @@ thousand such cells). 1e-30 m is 23 orders below any visible wave; the volume it
 exact-sum correction."""
 
 
+def grid_shape(size_x: float, size_y: float, resolution: float) -> tuple[int, int]:
+    """(rows, cols) of a height field of this size and cell (what HeightField builds; also for estimates)."""
+    return int(round(size_y / resolution)), int(round(size_x / resolution))
+
+
+def default_time_step(resolution: float, wave_speed: float) -> float:
+    """The step HeightField takes by default: DEFAULT_CFL resolution / c."""
+    return DEFAULT_CFL * resolution / wave_speed
+
+
 def _steps(u, v, wx, wy, wet, wet_cells, k, dt, damp, mur, absorb, n_steps, first_step, sums, uniform):
     """n_steps leapfrog steps in place. u: (ny+2, nx+2) with a ghost ring (read only through zero-conductance faces,
     kept 0); v: (ny, nx); wx: (ny, nx+1) conductance of the face west of column j; wy: (ny+1, nx) south of row i;
@@ -261,8 +271,7 @@ class HeightField(WaterSurface):
         resolution = _positive("resolution", resolution)
         size_x = _positive("size_x", size_x)
         size_y = _positive("size_y", size_y)
-        nx = int(round(size_x / resolution))
-        ny = int(round(size_y / resolution))
+        ny, nx = grid_shape(size_x, size_y, resolution)
         if not (3 <= nx <= MAX_CELLS_PER_SIDE and 3 <= ny <= MAX_CELLS_PER_SIDE):
             raise ValueError(f"grid must have 3..{MAX_CELLS_PER_SIDE} cells per side, got {ny} x {nx}")
         self.depth = _positive("depth", depth)
@@ -276,7 +285,7 @@ class HeightField(WaterSurface):
         c = math.sqrt(GRAVITY * self.depth) if wave_speed is None else _positive("wave_speed", wave_speed)
         bound = resolution / (c * math.sqrt(2.0))
         if time_step is None:
-            dt = DEFAULT_CFL * resolution / c
+            dt = default_time_step(resolution, c)
         else:
             dt = _positive("time_step", time_step)
             if dt > bound:
