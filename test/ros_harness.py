@@ -130,6 +130,16 @@ def wait_for(client: Client, node: NodeProcess, latest: Latest, count: int = 1, 
     assert ok, f"no message in {timeout} s\n{node.log()}"
 
 
+def sample_request(surface: str, x, y, stamp=0.0):
+    """A SampleSurface request; ``stamp`` in seconds (0: now) or a builtin_interfaces/Time as it is."""
+    from water_sim.ros import messages
+    from water_sim_interfaces.srv import SampleSurface
+    request = SampleSurface.Request(surface=surface)
+    request.x, request.y = messages.float64_array(x), messages.float64_array(y)
+    request.stamp = stamp if hasattr(stamp, "nanosec") else messages.stamp_from_seconds(stamp)
+    return request
+
+
 def ros_parameter(name: str, value):
     """An rcl_interfaces Parameter of the value's type (bool before int: bool is an int in Python)."""
     from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue

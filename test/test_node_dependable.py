@@ -9,7 +9,7 @@ import pytest
 from rcl_interfaces.srv import GetParameters, SetParameters, SetParametersAtomically
 from sensor_msgs.msg import Image
 
-from ros_harness import Latest, Launcher, ros_parameter, wait_for
+from ros_harness import Latest, Launcher, ros_parameter, sample_request, wait_for
 from water_sim.ros import messages
 from water_sim.surfaces.ocean import OceanConfig, build_ocean
 from water_sim_interfaces.srv import SampleSurface
@@ -26,13 +26,6 @@ def launch(tmp_path):
     launcher = Launcher(tmp_path)
     yield lambda offset, *args: launcher(DOMAIN_BASE + offset, *args)
     launcher.close()
-
-
-def sample_request(surface, x, y, stamp=0.0):
-    request = SampleSurface.Request(surface=surface)
-    request.x, request.y = messages.float64_array(x), messages.float64_array(y)
-    request.stamp = messages.stamp_from_seconds(stamp)
-    return request
 
 
 def test_a_refused_multi_part_change_leaves_the_ocean_and_the_parameters_as_they_were(launch):

@@ -24,7 +24,8 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Image, PointCloud2
 from std_srvs.srv import SetBool, Trigger
 
-from ros_harness import Client, Latest, NodeProcess, node_environment, ros_parameter, wait_for
+from ros_harness import Client, Latest, NodeProcess, node_environment, ros_parameter, sample_request, wait_for
+from water_sim.bench.soak import rss_mb
 from water_sim.config import groups
 from water_sim.ros import messages
 from water_sim_interfaces.srv import Disturb, RemoveBody, SampleSurface, SpawnBody
@@ -101,13 +102,6 @@ def _python_value(v: ParameterValue):
     return {ParameterType.PARAMETER_BOOL: v.bool_value, ParameterType.PARAMETER_INTEGER: v.integer_value,
             ParameterType.PARAMETER_DOUBLE: v.double_value, ParameterType.PARAMETER_STRING: v.string_value}.get(
         v.type, None)
-
-
-def sample_request(surface, x, y, stamp=0.0):
-    request = SampleSurface.Request(surface=surface)
-    request.x, request.y = messages.float64_array(x), messages.float64_array(y)
-    request.stamp = messages.stamp_from_seconds(stamp)
-    return request
 
 
 def spawn_request(surface, shape, size, density=500.0, position=(5.0, 3.0, 0.0), velocity=(0.0, 0.0, 0.0)):
@@ -275,7 +269,7 @@ NAMES = st.one_of(st.sampled_from(["", "ocean", "pool", "sph", "OCEAN", "pool ",
                   st.text(max_size=12))
 ARRAYS = st.lists(NASTY_FLOATS, max_size=40)
 REQUESTS = st.one_of(
-    st.builds(lambda s, x, y, extra, sec, ns: ("sample", sample_request_raw(s, x, y + extra, sec, ns)),
+    st.builds(lambda s, x, y, extra, sec, ns: ("sample", sample_request(s, x, y + extra, Time(sec=sec, nanosec=ns))),
               NAMES, ARRAYS, ARRAYS, st.lists(NASTY_FLOATS, max_size=2),
               st.integers(-2 ** 31, 2 ** 31 - 1), st.integers(0, 2 ** 32 - 1)),
     st.builds(lambda t, x, y, r, s: ("disturb", Disturb.Request(target=t, x=x, y=y, radius=r, strength=s)),
@@ -289,13 +283,6 @@ REQUESTS = st.one_of(
     st.builds(lambda d: ("pause", SetBool.Request(data=d)), st.booleans()),
     st.just(("reset", Trigger.Request())),
 )
-
-
-def sample_request_raw(surface, x, y, sec, nanosec):
-    request = SampleSurface.Request(surface=surface)
-    request.x, request.y = messages.float64_array(x), messages.float64_array(y)
-    request.stamp = Time(sec=sec, nanosec=nanosec)
-    return request
 
 
 def test_fuzzed_service_requests_are_answered_and_never_hurt_the_node(pool_node):
@@ -448,7 +435,7 @@ def test_eight_concurrent_clients_are_all_answered_under_full_load(scene_node):
 
 def test_clients_and_subscribers_that_come_and_go_leave_the_node_serving(scene_node):
     n = scene_node
-    rss_before = _rss_mb(n.node.process.pid)
+    rss_before = rss_mb(n.node.process.pid)
     for k in range(200):
         sub = n.client.node.create_subscription(PointCloud2, "ocean/surface", lambda m: None, 5)
         cli = n.client.node.create_client(SampleSurface, "sample_surface")
@@ -457,7 +444,7 @@ def test_clients_and_subscribers_that_come_and_go_leave_the_node_serving(scene_n
         n.client.node.destroy_subscription(sub)
         n.client.node.destroy_client(cli)
     n.healthy(30.0)
-    growth = _rss_mb(n.node.process.pid) - rss_before
+    growth = rss_mb(n.node.process.pid) - rss_before
     assert growth < 100.0, f"node RSS grew by {growth:.0f} MB over 200 clients and subscribers"
 
 
@@ -478,13 +465,6 @@ def test_a_subscriber_killed_mid_stream_does_not_stall_the_node(scene_node):
     finally:
         if victim.poll() is None:
             victim.kill()
-
-
-def _rss_mb(pid: int) -> float:
-    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-        if line.startswith("VmRSS:"):
-            return int(line.split()[1]) / 1024.0
-    return math.nan
 
 
 # --- clock faults ---------------------------------------------------------------------------------------------------
