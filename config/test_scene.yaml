@@ -2,8 +2,8 @@
 #   python -m water_sim.scene --duration 20 --save scene.rrd --serve      (no ROS; reads this file)
 #   ocean_node --ros-args --params-file config/test_scene.yaml             (the node logs the same scene)
 # An FFT ocean (moderate sea) with ripples and two floating bodies; beside it a 10 m x 6 m pool where bodies are
-# dropped and the water is tapped on a script; a 2D SPH dam break hitting a box; caustics on both floors and on
-# a block sunk in the pool.
+# dropped and the water is tapped on a script; a 2D SPH dam break hitting a box; caustics and shadows on both
+# floors and on the bodies; an underwater camera in the pool looking at the sunk block.
 /**:
   ros__parameters:
     ocean.model: fft
@@ -47,6 +47,18 @@
     scene.sun_elevation: 60.0
     scene.sun_azimuth: 30.0
     scene.ocean_floor_depth: 10.0
+    scene.absorption_scale: 1.0  # pure water (Pope & Fry 1997)
+    caustics.enabled: true       # topics caustics/ocean/image, caustics/pool/image
+    caustics.resolution: 256
+    camera.enabled: true         # topics camera/image, camera/camera_info, camera/pose
+    camera.surface: pool
+    camera.position_x: 151.0
+    camera.position_y: 0.0
+    camera.position_z: -0.5
+    camera.yaw: 0.0
+    camera.pitch: -15.0
+    camera.fov: 90.0
+    camera.rate: 5.0
     rerun.rate: 10.0
     publish_rate: 30.0
     frame_id: world

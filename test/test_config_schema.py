@@ -109,7 +109,7 @@ def test_values_that_yaml_retypes_are_accepted(tmp_path):
         groups.check_values({"frame_id": True})
     # the audit: which string parameters YAML can retype, decided from their values, not from a list
     retyped = sorted(p.name for p in groups.parameters() if p.retyped_by_yaml)
-    assert retyped == ["frame_id", "rerun.memory_limit", "rerun.mode", "rerun.path", "rerun.url"]
+    assert retyped == ["camera.frame_id", "frame_id", "rerun.memory_limit", "rerun.mode", "rerun.path", "rerun.url"]
 
 
 def test_readme_parameter_table_is_the_schema():

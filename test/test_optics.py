@@ -105,11 +105,11 @@ def test_energy_conserved_on_periodic_tile(ocean_grid, depth, zenith):
     geometry, grid = ocean_grid
     assert grid.jacobian.min() > 0.0 and grid.normal_z.min() > 0.5   # no folds, no back-lit facets at 60 deg
     sun = _sun(zenith)
-    for coarsen, use_j in ((1, True), (4, False)):
-        e = caustics_from_grid(grid, sun, -depth, ReceiverGrid.covering(geometry, True, coarsen), fresnel=False,
-                               use_jacobian=use_j)
-        # each vertex's weights sum to its flux in float32 (~6e-8 relative each); the sum of J over the tile is
-        # the tile area (spectral derivatives, Parseval) to float32 round-off: 1e-6 covers both
+    for bins in (128, 32, 256):
+        e = caustics_from_grid(grid, sun, -depth, ReceiverGrid.covering(geometry, True, bins), fresnel=False,
+                               periodic=True)
+        # the sun-facing projected areas of a closed periodic sheet sum to the tile's (float64 sums of float32
+        # positions, ~1e-7 each); the coverage of each footprint is exact: 1e-6
         assert abs(e.mean(dtype=np.float64) - 1.0) < 1e-6
         assert e.max() > 1.05 and e.min() < 0.95          # there are caustics (the test can fail)
 
@@ -117,13 +117,15 @@ def test_energy_conserved_on_periodic_tile(ocean_grid, depth, zenith):
 def test_energy_with_fresnel_is_mean_transmittance(ocean_grid):
     geometry, grid = ocean_grid
     sun = _sun(5.0)
-    e = caustics_from_grid(grid, sun, -8.0, ReceiverGrid.covering(geometry, True), fresnel=True,
-                           use_jacobian=False)
+    e = caustics_from_grid(grid, sun, -8.0, ReceiverGrid.covering(geometry, True), fresnel=True, periodic=True)
     m = np.stack([grid.normal_x, grid.normal_y, grid.normal_z], -1).reshape(-1, 3).astype(np.float64)
     cos_i = np.clip(-(m @ sun), 0.0, 1.0)
-    expected = transmittance(cos_i, 1.0, N).mean()     # equal flux per vertex: the plain mean
+    # flux-weighted: each vertex's share of the light is its sun-facing area, (-s.n)/n_z of its flat cell
+    # (choppy compression aside, which the mesh counts exactly and this estimate not: 1e-4)
+    weight = cos_i / m[:, 2]
+    expected = (transmittance(cos_i, 1.0, N) * weight).sum() / weight.sum()
     assert 0.975 < expected < 0.98                     # near-vertical sun: close to 0.9796
-    assert e.mean(dtype=np.float64) == pytest.approx(expected, abs=1e-6)
+    assert e.mean(dtype=np.float64) == pytest.approx(expected, abs=1e-4)
 
 
 @pytest.mark.parametrize("zenith", [0.0, 40.0])
@@ -135,14 +137,15 @@ def test_flat_water_uniform(zenith):
     nrm = np.zeros_like(pts)
     nrm[..., 2] = 1.0
     rec = ReceiverGrid((0.0, 0.0), res, (n, n), periodic=True)
-    e = caustics_on_plane(pts, nrm, res * res, _sun(zenith), -3.7, rec, fresnel=False)
-    assert np.abs(e - 1.0).max() < 1e-5      # float32 positions (~1e-7 m) shift weights between bins by ~1e-6
-    ef = caustics_on_plane(pts, nrm, res * res, _sun(zenith), -3.7, rec, fresnel=True)
+    tile = (n * res, n * res)
+    e = caustics_on_plane(pts, nrm, _sun(zenith), -3.7, rec, fresnel=False, period=tile)
+    assert np.abs(e - 1.0).max() < 1e-5      # float32 positions (~1e-7 m) move footprint edges by ~1e-6 bins
+    ef = caustics_on_plane(pts, nrm, _sun(zenith), -3.7, rec, fresnel=True, period=tile)
     cos_i = math.cos(math.radians(zenith))
     assert np.allclose(ef, transmittance(cos_i, 1.0, N), atol=1e-5)
-    # closed receiver, vertical sun: hits land on the bin centres, nothing leaves
-    closed = ReceiverGrid((0.0, 0.0), res, (n, n), periodic=False)
-    assert np.abs(caustics_on_plane(pts, nrm, res * res, _sun(0.0), -1.0, closed, fresnel=False) - 1.0).max() < 1e-5
+    # a finer receiver inside the lit area of a closed surface (bins need not match the cells)
+    inner = ReceiverGrid((5.0, 5.0), res / 3, (40, 40), periodic=False)
+    assert np.abs(caustics_on_plane(pts, nrm, _sun(zenith), -1.0, inner, fresnel=False) - 1.0).max() < 1e-5
 
 
 # --- caustics: a single sinusoid, exact 1D mapping -------------------------------------------------------------
@@ -191,7 +194,8 @@ def _sinusoid_irradiance(depth, cols=1024, per_bin=16, rows=32):
     pts = np.stack([gx, gy, h], -1).astype(np.float32)
     nrm = np.stack([-h1, np.zeros_like(h1), np.ones_like(h1)], -1) / np.sqrt(1 + h1 * h1)[..., None]
     rec = ReceiverGrid((0.0, 0.0), s * per_bin, (rows // per_bin, cols // per_bin), periodic=True)
-    e = caustics_on_plane(pts, nrm.astype(np.float32), s * s, [0.0, 0.0, -1.0], -depth, rec, fresnel=False)
+    e = caustics_on_plane(pts, nrm.astype(np.float32), [0.0, 0.0, -1.0], -depth, rec, fresnel=False,
+                          period=(WAVELENGTH, rows * s))
     centres, _ = rec.cell_centres()
     return centres, e.mean(axis=0, dtype=np.float64), rec.resolution
 
@@ -222,9 +226,9 @@ def test_sinusoid_matches_exact_mapping(fraction):
     depth = fraction * _fold_depth()
     centres, e, res = _sinusoid_irradiance(depth)
     expected = _analytic_at(centres, depth)
-    # the splat is E convolved with a one-bin hat (res = wavelength/64): res^2 E''/12 <= 0.2% at the crest for
-    # f = 0.6; summing the hat at 16 unevenly mapped vertices per bin (kinks at the bin centres) adds an
-    # O((1/16)^2) ~ 0.4% quadrature error: 1% (measured max 0.14% at f = 0.3, 0.66% at f = 0.6)
+    # a bin holds the bin average of E (res = wavelength/64), the analytic value is at its centre: they differ
+    # by res^2 E''/24 <= 0.1% at the crest for f = 0.6; the piecewise-linear mapping of 16 vertices per bin adds
+    # O((1/16)^2): 1%
     assert np.max(np.abs(e / expected - 1.0)) < 1e-2
     assert expected.max() > 1.0 / (1.0 - fraction) * 0.95     # the test sees the focusing (crest E = 1/(1-f))
 
@@ -235,6 +239,78 @@ def test_peak_grows_sharply_at_fold():
     assert peaks[0] == pytest.approx(2.0, rel=0.01)           # 1/(1 - 0.5) at the crest
     assert peaks[0] < peaks[1] < peaks[2] < peaks[3]
     assert peaks[3] > 4.0 * peaks[0]                            # resolution-limited, but far above the lens's 2
+
+
+# --- caustics: convergence against a dense ray trace -----------------------------------------------------------
+
+TILE = 16.0                                                     # m, periodic tile of the band-limited surface
+WAVES = [((4, 3), 0.05), ((-2, 6), 0.04), ((7, 1), 0.02), ((1, -3), 0.06)]   # (tile wavenumbers, amplitude m)
+
+
+def _band_limited(x, y):
+    """A sum of sinusoids periodic on TILE (wavelengths 2.3-5 m, slopes up to 0.4, focus near 6 m): height and
+    unit upward normal, float64."""
+    h, hx, hy = np.zeros_like(x), np.zeros_like(x), np.zeros_like(x)
+    for (a, b), amp in WAVES:
+        kx, ky = 2 * math.pi * a / TILE, 2 * math.pi * b / TILE
+        phase = kx * x + ky * y + 0.7 * a
+        h += amp * np.sin(phase)
+        hx += amp * kx * np.cos(phase)
+        hy += amp * ky * np.cos(phase)
+    norm = np.sqrt(1.0 + hx * hx + hy * hy)
+    return h, np.stack([-hx / norm, -hy / norm, 1.0 / norm], -1)
+
+
+def _ray_traced(sun, depth, bins, per_bin=48, seed=0):
+    """Independent reference: jittered photons (per_bin^2 per bin) at exact heights and normals, refracted by
+    vector Snell (water_sim.optics.refract), each carrying its sun-facing share E0 (-s.n)/n_z dA of the light,
+    counted in the bin they hit (box filter), periodic."""
+    rng = np.random.default_rng(seed)
+    n = bins * per_bin
+    step = TILE / n
+    out = np.zeros((bins, bins))
+    for r0 in range(0, n, 256):   # rows of photons in chunks (bounded memory)
+        gy, gx = np.mgrid[r0:min(r0 + 256, n), 0:n].astype(np.float64)
+        x = (gx + rng.random(gx.shape)) * step
+        y = (gy + rng.random(gy.shape)) * step
+        h, m = _band_limited(x, y)
+        m = m.reshape(-1, 3)
+        t, ok = refract(np.broadcast_to(sun, m.shape), m, 1.0, N)
+        assert ok.all()
+        lam = (-depth - h.ravel()) / t[:, 2]
+        hit_x = (x.ravel() + lam * t[:, 0]) % TILE
+        hit_y = (y.ravel() + lam * t[:, 1]) % TILE
+        weight = -(m @ sun) / m[:, 2] * step * step
+        out += np.histogram2d(hit_y, hit_x, bins=bins, range=[[0, TILE], [0, TILE]], weights=weight)[0]
+    return out / (abs(sun[2]) * (TILE / bins) ** 2)
+
+
+def _meshed(sun, depth, cells, bins):
+    c = (np.arange(cells) + 0.5) * (TILE / cells)
+    gx, gy = np.meshgrid(c, c)
+    h, m = _band_limited(gx, gy)
+    pts = np.stack([gx, gy, h], -1)
+    rec = ReceiverGrid((0.0, 0.0), TILE / bins, (bins, bins), periodic=True)
+    return caustics_on_plane(pts, m, sun, -depth, rec, fresnel=False, period=(TILE, TILE)).astype(np.float64)
+
+
+@pytest.mark.parametrize("depth", [3.0, 5.0])
+def test_caustics_converge_to_a_dense_ray_trace(depth):
+    """The issue's case: sampled at the receiver's own resolution, the map is within 3% RMS of the surface ray
+    traced densely (per-vertex splatting was 7% at 3 m, 11% at 5 m)."""
+    sun = _sun(25.0, 40.0)
+    bins = 64
+    reference = _ray_traced(sun, depth, bins)
+    assert reference.max() > 1.8 and reference.min() < 0.65        # real caustics: bright lines, dark gaps
+    mesh = _meshed(sun, depth, bins, bins)
+    # the reference's own noise (2304 jittered photons per bin) is 0.35% RMS (two seeds); measured 0.9% at 3 m,
+    # 1.8% at 5 m, falling to 0.5% and 0.3% with 2x and 4x the cells; 3% RMS is the issue's bound
+    rms = np.sqrt(np.mean((mesh - reference) ** 2)) / reference.mean()
+    assert rms < 0.03, f"RMS {100 * rms:.2f}% off the ray trace at depth {depth} m"
+    # and the map does not depend on how finely the same surface is sampled: 2x and 4x the cells agree
+    for cells in (2 * bins, 4 * bins):
+        finer = _meshed(sun, depth, cells, bins)
+        assert np.sqrt(np.mean((finer - reference) ** 2)) / reference.mean() < 0.03
 
 
 # --- bad input -------------------------------------------------------------------------------------------------
@@ -249,23 +325,24 @@ def test_caustics_bad_input():
     bad = pts.copy()
     bad[2, 3, 0] = np.nan
     with pytest.raises(ValueError, match="finite"):
-        caustics_on_plane(bad, nrm, 1.0, down, -1.0, rec)
+        caustics_on_plane(bad, nrm, down, -1.0, rec)
     with pytest.raises(ValueError, match="unit"):
-        caustics_on_plane(pts, 2 * nrm, 1.0, down, -1.0, rec)
+        caustics_on_plane(pts, 2 * nrm, down, -1.0, rec)
     with pytest.raises(ValueError, match="shape"):
-        caustics_on_plane(pts[..., :2], nrm, 1.0, down, -1.0, rec)
+        caustics_on_plane(pts[..., :2], nrm, down, -1.0, rec)
     with pytest.raises(ValueError, match="shape"):
-        caustics_on_plane(pts, nrm[:4], 1.0, down, -1.0, rec)
+        caustics_on_plane(pts, nrm[:4], down, -1.0, rec)
     with pytest.raises(ValueError, match="unit"):
-        caustics_on_plane(pts, nrm, 1.0, [0.0, 0.0, -1.1], -1.0, rec)
+        caustics_on_plane(pts, nrm, [0.0, 0.0, -1.1], -1.0, rec)
     with pytest.raises(ValueError, match="z must be < 0"):
-        caustics_on_plane(pts, nrm, 1.0, [0.0, 0.0, 1.0], -1.0, rec)
+        caustics_on_plane(pts, nrm, [0.0, 0.0, 1.0], -1.0, rec)
     with pytest.raises(ValueError, match="not below"):
-        caustics_on_plane(pts, nrm, 1.0, down, 0.5, rec)
-    with pytest.raises(ValueError, match="cell_area"):
-        caustics_on_plane(pts, nrm, 0.0, down, -1.0, rec)
+        caustics_on_plane(pts, nrm, down, 0.5, rec)
+    with pytest.raises(ValueError, match="period"):
+        caustics_on_plane(pts, nrm, down, -1.0, rec, period=(0.0, 8.0))
     with pytest.raises(ValueError, match="tile"):
-        caustics_on_plane(pts, nrm, 1.0, down, -1.0, ReceiverGrid((0.0, 0.0), 1.0, (4, 4), periodic=True))
+        caustics_on_plane(pts, nrm, down, -1.0, ReceiverGrid((0.0, 0.0), 1.0, (4, 4), periodic=True),
+                          period=(8.0, 8.0))
     with pytest.raises(ValueError, match="resolution"):
         ReceiverGrid((0.0, 0.0), 0.0, (n, n))
     with pytest.raises(ValueError, match="shape"):
@@ -281,6 +358,7 @@ def test_points_below_plane_deposit_nothing():
     pts = np.stack([gx, gy, z], -1).astype(np.float32)
     nrm = np.zeros_like(pts)
     nrm[..., 2] = 1.0
-    e = caustics_on_plane(pts, nrm, 1.0, [0.0, 0.0, -1.0], -0.5, ReceiverGrid((0.0, 0.0), 1.0, (n, n)),
+    e = caustics_on_plane(pts, nrm, [0.0, 0.0, -1.0], -0.5, ReceiverGrid((0.0, 0.0), 1.0, (n, n)),
                           fresnel=False)
-    assert np.allclose(e[:, :8], 1.0, atol=1e-6) and np.all(e[:, 8:] == 0.0)
+    # lit: the cells between points wholly above the plane (centres 0.5 .. 7.5: bins 1..6 fully, 0 and 7 half)
+    assert np.allclose(e[1:-1, 1:7], 1.0, atol=1e-6) and np.all(e[:, 8:] == 0.0)

@@ -15,7 +15,9 @@ import numpy as np
 import pytest
 from rerun.chunk import RrdReader
 
+from water_sim.config import groups
 from water_sim.config.groups import load_parameter_file
+from water_sim.optics.caustics import ReceiverGrid
 from water_sim.scene import SceneScript, ScriptEvent, TestScene
 from water_sim.scene.__main__ import build_scene, default_config
 
@@ -74,20 +76,25 @@ def test_cli_writes_every_entity_with_its_shape_and_frame_count(recording):
     n_ocean = values["ocean.grid_size"] ** 2
     res = values["pool.resolution"]
     n_pool = round(values["pool.size_x"] / res) * round(values["pool.size_y"] / res)
+    world = groups.world_from(values)
+    bins = values["caustics.resolution"]
+    n_ocean_floor = int(np.prod(ReceiverGrid.covering(world.ocean.geometry, True, bins).shape))
+    n_pool_floor = int(np.prod(ReceiverGrid.covering(world.pool.geometry, False, bins).shape))
     per_frame = {   # entity -> (component, expected length per frame)
         "/world/ocean/surface": ("Mesh3D:vertex_positions", n_ocean),
         "/world/pool/surface": ("Mesh3D:vertex_positions", n_pool),
-        "/world/floor/ocean": ("Mesh3D:vertex_colors", n_ocean),
-        "/world/floor/pool": ("Mesh3D:vertex_colors", n_pool),
+        "/world/floor/ocean": ("Mesh3D:vertex_colors", n_ocean_floor),
+        "/world/floor/pool": ("Mesh3D:vertex_colors", n_pool_floor),
         "/world/sph/particles": ("Points3D:positions", None),
         "/images/ocean/height": ("Image:buffer", n_ocean * 4),
         "/images/pool/height": ("Image:buffer", n_pool * 4),
-        "/images/ocean/caustics": ("Image:buffer", n_ocean),
-        "/images/pool/caustics": ("Image:buffer", n_pool),
+        "/images/ocean/caustics": ("Image:buffer", n_ocean_floor),
+        "/images/pool/caustics": ("Image:buffer", n_pool_floor),
+        "/world/camera/image": ("Image:buffer", values["camera.width"] * values["camera.height"] * 3),
         "/plots/probes/centre_heights_m": ("Scalars:scalars", 2),   # ocean, pool
         "/plots/sph/density_error_pct": ("Scalars:scalars", 2),     # mean, max
         "/plots/sph/sph_front_Z": ("Scalars:scalars", 1),
-        "/plots/timing/step_ms": ("Scalars:scalars", 5),            # ocean, pool, sph, optics, logging
+        "/plots/timing/step_ms": ("Scalars:scalars", 6),            # ocean, pool, sph, optics, camera, logging
         "/plots/progress/frame_rate_hz": ("Scalars:scalars", 1),
     }
     for entity, (component, length) in per_frame.items():
@@ -104,7 +111,7 @@ def test_cli_writes_every_entity_with_its_shape_and_frame_count(recording):
     for entity, n in (("/world/ocean/surface", n_ocean), ("/world/pool/surface", n_pool)):
         tri = np.asarray(rec[entity]["static"]["Mesh3D:triangle_indices"])
         assert tri.max() == n - 1 and tri.shape[1] == 3
-    assert len(rec["/world/floor/pool"]["static"]["Mesh3D:vertex_positions"]) == n_pool
+    assert len(rec["/world/floor/pool"]["static"]["Mesh3D:vertex_positions"]) == n_pool_floor
     # Bodies the script spawned within the first 2 s; each moves by per-frame transforms.
     for name in ("barge", "buoy", "sunken_block", "crate"):
         entry = rec[f"/world/bodies/{name}"]

@@ -50,6 +50,16 @@ MESSAGE_SECONDS_PER_CELL = 60e-9
 """Converting one node into its messages (measured 13-20 ns) and serialising them on publish (about as much)."""
 HEIGHT_FIELD_SECONDS_PER_CELL_STEP = 1.9e-9
 """One height-field step per cell (measured 0.5-0.64 ns quiet; the margin of the other coefficients)."""
+CAUSTICS_SECONDS_PER_CELL = 150e-9
+CAUSTICS_SECONDS_PER_BIN = 20e-9
+"""A caustics map per surface cell (its vertex, two triangles and their edges) and per bin (the edges' walk and
+the row sums): measured 9.4-11 ms for 256^2 cells into 512^2 bins (~100 ns and ~15 ns), rounded up."""
+CAUSTICS_BYTES_PER_BIN = 40
+CAUSTICS_BYTES_PER_CELL = 120
+"""The map's difference buffers (float64, one per thread) and image, and the window's vertex arrays."""
+CAMERA_SECONDS_PER_PIXEL = 150e-9
+"""One camera image per pixel, its light included (measured 23-40 ms at 640 x 480: 75-130 ns), rounded up."""
+CAMERA_BYTES_PER_PIXEL = 3 * MESSAGE_COPIES
 
 
 @dataclass(frozen=True)
@@ -90,8 +100,10 @@ def _height_field_step(resolution: float, depth: float) -> float:
     return default_time_step(resolution, math.sqrt(GRAVITY * depth))
 
 
-def estimate(config, publish_rate: float) -> Estimate:
-    """The cost of a ``water_sim.world.WorldConfig`` published at ``publish_rate`` Hz."""
+def estimate(config, publish_rate: float, caustics=None, camera=None) -> Estimate:
+    """The cost of a ``water_sim.world.WorldConfig`` published at ``publish_rate`` Hz, with the caustics maps
+    (a CausticsConfig, or None) and the camera (a CameraConfig, or None: its images take their own thread, so
+    what counts is their share of a frame period, camera.rate / publish_rate of an image)."""
     memory, frame = {}, {}
     ocean = config.ocean
     cells = float(ocean.grid_size) ** 2
@@ -122,12 +134,22 @@ def estimate(config, publish_rate: float) -> Estimate:
         particles = sph.estimated_particles() + sph.estimated_boundary_particles()
         memory["sph"] = (particles * (PARTICLE_BYTES + MESSAGE_COPIES * 32)
                          + sph.estimated_neighbour_cells() * NEIGHBOUR_CELL_BYTES)
+    if caustics is not None:
+        surfaces = [cells] + ([math.prod(grid_shape(config.pool.size_x, config.pool.size_y, config.pool.resolution))]
+                              if config.pool is not None else [])
+        bins = len(surfaces) * float(caustics.resolution) ** 2
+        memory["caustics"] = bins * CAUSTICS_BYTES_PER_BIN + sum(surfaces) * CAUSTICS_BYTES_PER_CELL
+        frame["caustics"] = sum(surfaces) * CAUSTICS_SECONDS_PER_CELL + bins * CAUSTICS_SECONDS_PER_BIN
+    if camera is not None:
+        pixels = float(camera.width) * camera.height
+        memory["camera"] = pixels * CAMERA_BYTES_PER_PIXEL
+        frame["camera"] = pixels * CAMERA_SECONDS_PER_PIXEL * camera.rate / publish_rate
     return Estimate(memory, frame)
 
 
-def check(config, publish_rate: float, limits: Limits) -> Estimate:
-    """The estimate of ``config``; ValueError with it when it exceeds ``limits``."""
-    cost = estimate(config, publish_rate)
+def check(config, publish_rate: float, limits: Limits, caustics=None, camera=None) -> Estimate:
+    """The estimate of ``config`` (and the light's parts); ValueError with it when it exceeds ``limits``."""
+    cost = estimate(config, publish_rate, caustics, camera)
     over = []
     if cost.memory_total > limits.memory_mb * MIB:
         over.append(f"memory over limits.memory_mb {limits.memory_mb:g} MiB")
@@ -135,5 +157,5 @@ def check(config, publish_rate: float, limits: Limits) -> Estimate:
         over.append(f"frame time over limits.frame_time_ms {limits.frame_time_ms:g} ms at {publish_rate:g} Hz")
     if over:
         raise ValueError(f"configuration refused: {cost.describe()}: {'; '.join(over)} (a smaller grid, a coarser "
-                         f"resolution or fewer waves fit; the limits are set at start)")
+                         f"resolution, fewer waves or a smaller camera image fit; the limits are set at start)")
     return cost

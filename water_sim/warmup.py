@@ -27,12 +27,12 @@ import numpy as np
 from numba.core import event
 from numba.core.dispatcher import Dispatcher
 
-from water_sim.optics.caustics import PARALLEL_FROM as CAUSTICS_PARALLEL_FROM
 from water_sim.optics.caustics import ReceiverGrid, caustics_from_grid
+from water_sim.optics.underwater import CameraConfig, LightConfig
 from water_sim.particles.fluid import ParticleFluid
 from water_sim.particles.scenes import SCENES, SPHConfig
 from water_sim.particles.solvers import SOLVERS
-from water_sim.scene import SceneConfig, TestScene
+from water_sim.scene import TestScene
 from water_sim.surfaces.heightfield import PARALLEL_FROM_CELLS
 from water_sim.surfaces.ocean import OCEAN_MODELS, OceanConfig, build_ocean
 from water_sim.surfaces.procedural import PARALLEL_FROM_N
@@ -40,7 +40,7 @@ from water_sim.surfaces.wave_sum import PARALLEL_FROM_POINTS
 from water_sim.world import OCEAN, POOL, PoolConfig, RippleConfig, World
 
 LOG = logging.getLogger("water_sim.warmup")
-SUN = SceneConfig().sun_direction()
+SUN = LightConfig().sun_direction()
 
 
 @contextmanager
@@ -68,8 +68,7 @@ def warm_ocean(model: str, grid_size: int) -> None:
     for n in (16, PARALLEL_FROM_POINTS):
         for x, y in _points(ocean.geometry, n):
             ocean.sample(x, y, 0.5)
-    coarsen = 1 if grid.x.size < CAUSTICS_PARALLEL_FROM else 2
-    caustics_from_grid(grid, SUN, -10.0, ReceiverGrid.covering(ocean.geometry, periodic=True, coarsen=coarsen))
+    caustics_from_grid(grid, SUN, -10.0, ReceiverGrid.covering(ocean.geometry, periodic=True), periodic=True)
 
 
 def warm_world() -> list:
@@ -77,7 +76,7 @@ def warm_world() -> list:
     small pool; then the node's point queries. Returns the grids the viewer shades."""
     world = World(OceanConfig(grid_size=64, patch_size=128.0), PoolConfig(size_x=4.0, size_y=3.0, resolution=0.1),
                   RippleConfig(extent=64.0))
-    scene = TestScene(world)
+    scene = TestScene(world, camera=CameraConfig(surface=POOL, position=(0.5, 1.5, -0.5), width=32, height=24))
     for t in (0.0, 0.6, 1.1, 2.1, 2.6, 2.7):   # bodies spawned at 0, 0.5, 2.5 s; disturbances at 1 and 2 s
         frame = scene.frame(t)
     for surface in (OCEAN, POOL):

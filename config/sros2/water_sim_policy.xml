@@ -22,6 +22,13 @@
             <topic>pool/surface</topic>
             <topic>pool/grid_info</topic>
             <topic>sph/particles</topic>
+            <topic>caustics/ocean/image</topic>
+            <topic>caustics/ocean/grid_info</topic>
+            <topic>caustics/pool/image</topic>
+            <topic>caustics/pool/grid_info</topic>
+            <topic>camera/image</topic>
+            <topic>camera/camera_info</topic>
+            <topic>camera/pose</topic>
             <topic>bodies</topic>
             <topic>stats</topic>
             <topic>/rosout</topic>
@@ -60,6 +67,13 @@
             <topic>pool/surface</topic>
             <topic>pool/grid_info</topic>
             <topic>sph/particles</topic>
+            <topic>caustics/ocean/image</topic>
+            <topic>caustics/ocean/grid_info</topic>
+            <topic>caustics/pool/image</topic>
+            <topic>caustics/pool/grid_info</topic>
+            <topic>camera/image</topic>
+            <topic>camera/camera_info</topic>
+            <topic>camera/pose</topic>
             <topic>bodies</topic>
             <topic>stats</topic>
           </topics>
@@ -86,6 +100,13 @@
             <topic>pool/surface</topic>
             <topic>pool/grid_info</topic>
             <topic>sph/particles</topic>
+            <topic>caustics/ocean/image</topic>
+            <topic>caustics/ocean/grid_info</topic>
+            <topic>caustics/pool/image</topic>
+            <topic>caustics/pool/grid_info</topic>
+            <topic>camera/image</topic>
+            <topic>camera/camera_info</topic>
+            <topic>camera/pose</topic>
             <topic>bodies</topic>
             <topic>stats</topic>
           </topics>

@@ -3,10 +3,10 @@ import argparse
 import functools
 import sys
 
-from water_sim.bench import budget, node, ocean, optics, pool, scene, soak, sph
+from water_sim.bench import budget, camera, node, ocean, optics, pool, scene, soak, sph
 
 BENCHES = {"ocean": ocean.run, "node": node.run, "pool": pool.run, "sph": sph.run, "optics": optics.run,
-           "scene": scene.run, "soak": soak.run, "budget": budget.run}
+           "scene": scene.run, "soak": soak.run, "budget": budget.run, "camera": camera.run}
 
 
 def main(argv=None) -> int:

@@ -1,5 +1,7 @@
-"""Caustics benchmark: photon splatting of an n x n FFT-ocean grid into an equal periodic receiver
-(water_sim.optics.caustics_from_grid, Fresnel on) against a plain numpy version of the same splat (np.add.at)."""
+"""Light benchmarks. ``optics_caustics``: the caustic mesh of an n x n FFT-ocean tile into a periodic 2n x 2n map
+(water_sim.optics.caustics_from_grid, Fresnel on), against the per-vertex bilinear splat it replaced in plain numpy
+(np.add.at; 7-11% RMS off a dense ray trace where the mesh is within 2%). ``optics_shadows``: the same map with
+four bodies' shadows and the bodies' own light slices (water_sim.scene.water_light), against the map alone."""
 from __future__ import annotations
 
 import numpy as np
@@ -42,13 +44,34 @@ def numpy_caustics(grid, sun, plane_z, receiver: ReceiverGrid) -> np.ndarray:
 def run(repeats: int | None = None, sizes=None):
     sizes = OPTICS_SIZES if not sizes else tuple(sizes)
     for n in sizes:
-        ocean = build_ocean(OceanConfig(grid_size=n, patch_size=n * 0.25, choppiness=1.0))
+        # the node's default ocean: n^2 cells of 1 m, a moderate sea (JONSWAP, 12 m/s), choppy
+        ocean = build_ocean(OceanConfig(grid_size=n, patch_size=float(n), choppiness=1.0))
         grid = ocean.grid(2.0)
-        receiver = ReceiverGrid.covering(ocean.geometry, True)
-        reps = repeats or (50 if n <= 256 else 20)
-        fast = median_ms(lambda i: caustics_from_grid(grid, SUN, -DEPTH, receiver), reps)
-        ref_reps = repeats or (10 if n <= 256 else 5)
+        receiver = ReceiverGrid.covering(ocean.geometry, True, 2 * n)
+        reps = repeats or (30 if n <= 256 else 10)
+        fast = median_ms(lambda i: caustics_from_grid(grid, SUN, -DEPTH, receiver, periodic=True), reps)
+        ref_reps = repeats or (10 if n <= 256 else 3)
         ref = median_ms(lambda i: numpy_caustics(grid, SUN, -DEPTH, receiver), ref_reps, warmup=1)
-        diff = float(np.abs(caustics_from_grid(grid, SUN, -DEPTH, receiver)
-                            - numpy_caustics(grid, SUN, -DEPTH, receiver)).max())
-        yield BenchResult("optics_caustics", n, fast, ref, reps, f"[max |fast - numpy| {diff:.1e}]")
+        mean = float(caustics_from_grid(grid, SUN, -DEPTH, receiver, periodic=True).mean(dtype=np.float64))
+        yield BenchResult("optics_caustics", n, fast, ref, reps, f"[{2 * n}^2 map, mean irradiance {mean:.4f}]")
+        if n == 256:
+            yield _shadows(n, repeats or 20)
+
+
+def _shadows(n: int, reps: int) -> BenchResult:
+    """Four bodies on the ocean (two boxes, two spheres, floating and submerged) over its 2n x 2n floor map."""
+    from water_sim.optics.underwater import LightConfig
+    from water_sim.scene import water_light
+    from water_sim.world import OCEAN, World
+    world = World(OceanConfig(grid_size=n, patch_size=float(n), choppiness=1.0))
+    for k, (shape, size, density) in enumerate((("box", (6.0, 3.0, 1.5), 400.0), ("sphere", (1.5,), 500.0),
+                                                ("box", (2.0, 2.0, 2.0), 2000.0), ("sphere", (1.0,), 3000.0))):
+        world.spawn_body(OCEAN, shape, size, density, (-30.0 + 20.0 * k, 10.0 - 5.0 * k, -1.0 - 2.0 * k),
+                         (0.0, 0.0, 0.0), f"body{k}", 0.0)
+    light = LightConfig(ocean_floor_depth=DEPTH)
+    grid = world.step(0.5).grid
+    fast = median_ms(lambda i: water_light(world, OCEAN, grid, light, 2 * n), reps)
+    alone = median_ms(lambda i: water_light(world, OCEAN, grid, light, 2 * n, bodies_lit=False), reps)
+    return BenchResult("optics_shadows", 4, fast, None, reps,
+                       f"[{2 * n}^2 floor map with 4 bodies' shadows and their light; the map alone {alone:.2f} ms]",
+                       extra={"map_alone_ms": round(alone, 3)})

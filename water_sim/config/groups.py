@@ -13,6 +13,7 @@ import yaml
 
 from water_sim import budget
 from water_sim.config.schema import Group, Parameter, check_settings, setting
+from water_sim.optics.underwater import CameraConfig, CausticsConfig, LightConfig
 from water_sim.particles.scenes import SPHConfig
 from water_sim.scene import SceneConfig
 from water_sim.surfaces.ocean import OceanConfig
@@ -55,10 +56,15 @@ RIPPLES = Group("ocean.ripples", RippleConfig, optional=True, title="a ripple la
 POOL = Group("pool", PoolConfig, optional=True, title="the interactive height-field pool; topics pool/*")
 SPH = Group("sph", SPHConfig, optional=True, title="the SPH particle fluid; topic sph/particles")
 SCENE = Group("scene", SceneConfig, runtime=False, title="the test scene")
+LIGHT = Group("scene", LightConfig, title="the sun, the ocean floor and the water's clarity")
+CAUSTICS = Group("caustics", CausticsConfig, optional=True, title="the caustics maps; topics "
+                 "caustics/<surface>/image and grid_info")
+CAMERA = Group("camera", CameraConfig, optional=True, title="the underwater camera; topics camera/image and "
+               "camera/camera_info")
 RERUN = Group("rerun", RerunConfig, runtime=False, title="Rerun logging")
 PUBLISH = Group("", PublishConfig, title="publishing")
 LIMITS = Group("limits", budget.Limits, runtime=False, title="the budget every configuration must fit")
-GROUPS = (OCEAN, RIPPLES, POOL, SPH, SCENE, RERUN, PUBLISH, LIMITS)
+GROUPS = (OCEAN, RIPPLES, POOL, SPH, SCENE, LIGHT, CAUSTICS, CAMERA, RERUN, PUBLISH, LIMITS)
 
 
 def parameters() -> list[Parameter]:
@@ -78,7 +84,8 @@ def world_config_from(values: dict) -> WorldConfig:
     """The world these parameter values describe, within the budget of their ``limits.*`` (ValueError with the
     reason, or the estimate, when they describe none or one over the budget)."""
     config = WorldConfig(OCEAN.build(values), POOL.build(values), RIPPLES.build(values), SPH.build(values))
-    budget.check(config, PUBLISH.build(values).publish_rate, LIMITS.build(values))
+    budget.check(config, PUBLISH.build(values).publish_rate, LIMITS.build(values), CAUSTICS.build(values),
+                 CAMERA.build(values))
     return config
 
 

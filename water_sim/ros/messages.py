@@ -7,9 +7,9 @@ import array
 
 import numpy as np
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import Pose, PoseArray
+from geometry_msgs.msg import Pose, PoseArray, PoseStamped
 from nav_msgs.msg import MapMetaData
-from sensor_msgs.msg import Image, PointCloud2, PointField
+from sensor_msgs.msg import CameraInfo, Image, PointCloud2, PointField
 from std_msgs.msg import Header
 
 from water_sim.surfaces.base import PatchGeometry, SurfaceGrid
@@ -49,10 +49,12 @@ def image_array(msg: Image) -> np.ndarray:
     return data[:, :4 * msg.width].view(dtype).reshape(msg.height, msg.width).astype(np.float32)
 
 
-def grid_info(geometry: PatchGeometry, load_time: float) -> MapMetaData:
-    """nav_msgs/MapMetaData: cell size, width (cols, x), height (rows, y), origin = the grid's minimum corner."""
+def grid_info(geometry: PatchGeometry, load_time: float, z: float = 0.0) -> MapMetaData:
+    """nav_msgs/MapMetaData: cell size, width (cols, x), height (rows, y), origin = the grid's minimum corner (at
+    height z: a caustics map's receiver)."""
     origin = Pose()
     origin.position.x, origin.position.y = geometry.origin
+    origin.position.z = float(z)
     origin.orientation.w = 1.0
     rows, cols = geometry.shape
     return MapMetaData(map_load_time=stamp_from_seconds(load_time), resolution=float(geometry.resolution),
@@ -119,3 +121,44 @@ def particle_cloud(positions: np.ndarray, velocities: np.ndarray, density: np.nd
     points[:, 6] = density
     points[:, 7] = pressure
     return float32_cloud(points[None], PARTICLE_FIELDS, hdr)
+
+
+def rgb8_image(image: np.ndarray, hdr: Header) -> Image:
+    """sensor_msgs/Image rgb8 of a uint8 (rows, cols, 3) array, rows top to bottom."""
+    rows, cols, _ = image.shape
+    return Image(header=hdr, height=rows, width=cols, encoding="rgb8", is_bigendian=0, step=3 * cols,
+                 data=np.ascontiguousarray(image, dtype=np.uint8).tobytes())
+
+
+def camera_info(fx: float, fy: float, cx: float, cy: float, width: int, height: int, hdr: Header) -> CameraInfo:
+    """An undistorted pinhole's CameraInfo (plumb_bob with zero coefficients, R = identity, P = [K | 0])."""
+    return CameraInfo(header=hdr, width=int(width), height=int(height), distortion_model="plumb_bob",
+                      d=[0.0] * 5, k=[fx, 0.0, cx, 0.0, fy, cy, 0.0, 0.0, 1.0],
+                      r=[1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+                      p=[fx, 0.0, cx, 0.0, 0.0, fy, cy, 0.0, 0.0, 0.0, 1.0, 0.0])
+
+
+def pose_stamped(position, rotation: np.ndarray, hdr: Header) -> PoseStamped:
+    """PoseStamped of a frame at ``position`` whose axes are the columns of ``rotation`` (3x3, proper)."""
+    m = np.asarray(rotation, dtype=np.float64)
+    # rotation matrix -> unit quaternion (Shepperd's method: the largest of w, x, y, z first)
+    trace = m[0, 0] + m[1, 1] + m[2, 2]
+    candidates = [trace, m[0, 0], m[1, 1], m[2, 2]]
+    k = int(np.argmax(candidates))
+    if k == 0:
+        w = 0.5 * np.sqrt(1.0 + trace)
+        x, y, z = (m[2, 1] - m[1, 2]) / (4 * w), (m[0, 2] - m[2, 0]) / (4 * w), (m[1, 0] - m[0, 1]) / (4 * w)
+    elif k == 1:
+        x = 0.5 * np.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2])
+        w, y, z = (m[2, 1] - m[1, 2]) / (4 * x), (m[0, 1] + m[1, 0]) / (4 * x), (m[0, 2] + m[2, 0]) / (4 * x)
+    elif k == 2:
+        y = 0.5 * np.sqrt(1.0 - m[0, 0] + m[1, 1] - m[2, 2])
+        w, x, z = (m[0, 2] - m[2, 0]) / (4 * y), (m[0, 1] + m[1, 0]) / (4 * y), (m[1, 2] + m[2, 1]) / (4 * y)
+    else:
+        z = 0.5 * np.sqrt(1.0 - m[0, 0] - m[1, 1] + m[2, 2])
+        w, x, y = (m[1, 0] - m[0, 1]) / (4 * z), (m[0, 2] + m[2, 0]) / (4 * z), (m[1, 2] + m[2, 1]) / (4 * z)
+    msg = PoseStamped(header=hdr)
+    msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = (float(v) for v in position)
+    msg.pose.orientation.w, msg.pose.orientation.x, msg.pose.orientation.y, msg.pose.orientation.z = (
+        float(w), float(x), float(y), float(z))
+    return msg

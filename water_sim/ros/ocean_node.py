@@ -12,13 +12,13 @@ import signal
 import threading
 import time
 import traceback
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import PoseArray
+from geometry_msgs.msg import PoseArray, PoseStamped
 from nav_msgs.msg import MapMetaData
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
@@ -29,15 +29,15 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter as RosParameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
-from sensor_msgs.msg import Image, PointCloud2
+from sensor_msgs.msg import CameraInfo, Image, PointCloud2
 from std_srvs.srv import SetBool, Trigger
 
 from water_sim.config import groups
 from water_sim.ros import messages
 from water_sim.ros.parameters import descriptor
-from water_sim.scene import SceneScript, default_script, scene_frame
+from water_sim.scene import CAUSTICS_BINS, SceneScript, camera_image, default_script, scene_frame, water_light
 from water_sim.surfaces.base import PatchGeometry
-from water_sim.world import OCEAN, OceanSnapshot, PoolSnapshot
+from water_sim.world import OCEAN, POOL, OceanSnapshot, PoolSnapshot
 from water_sim_interfaces.srv import Disturb, RemoveBody, SampleSurface, SpawnBody
 
 MAX_SERVICE_POINTS = 1_000_000
@@ -53,9 +53,9 @@ LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=R
 # Requests are kept until answered (keep-all): a burst beyond the default depth of 10 was dropped without answer.
 # DDS flow control then holds back a client that sends faster than the node answers, rather than losing requests.
 SERVICE_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
-EXECUTOR_THREADS = 4
-"""One thread each for frames, queries, control services and parameter services (their callback groups), so none
-waits for another: a frame that overruns delays only the next frame."""
+EXECUTOR_THREADS = 5
+"""One thread each for frames, the camera, queries, control services and parameter services (their callback
+groups), so none waits for another: a frame that overruns delays only the next frame."""
 SHUTDOWN_WAIT_S = 5.0
 """How long a stop waits for running callbacks (a frame within limits.frame_time_ms) before the node goes."""
 
@@ -125,7 +125,7 @@ class OceanNode(Node):
         self._generation = 0   # bumped by every change of the world: a frame made ahead before it is dropped
         # Callback groups (EXECUTOR_THREADS): frames, queries (the world's own query model), control services;
         # parameter services stay in the default group. The World is thread-safe, so none waits for another.
-        frames, queries, control = (MutuallyExclusiveCallbackGroup() for _ in range(3))
+        frames, queries, control, camera = (MutuallyExclusiveCallbackGroup() for _ in range(4))
         self._height_pub = self.create_publisher(Image, "ocean/height", SURFACE_QOS)
         self._surface_pub = self.create_publisher(PointCloud2, "ocean/surface", SURFACE_QOS)
         self._grid_info_pub = self.create_publisher(MapMetaData, "ocean/grid_info", LATCHED_QOS)
@@ -133,6 +133,12 @@ class OceanNode(Node):
         self._pool_height_pub = self.create_publisher(Image, "pool/height", SURFACE_QOS)
         self._pool_surface_pub = self.create_publisher(PointCloud2, "pool/surface", SURFACE_QOS)
         self._pool_grid_info_pub = self.create_publisher(MapMetaData, "pool/grid_info", LATCHED_QOS)
+        self._caustics_pubs = {s: (self.create_publisher(Image, f"caustics/{s}/image", SURFACE_QOS),
+                                   self.create_publisher(MapMetaData, f"caustics/{s}/grid_info", LATCHED_QOS))
+                               for s in (OCEAN, POOL)}
+        self._camera_pubs = (self.create_publisher(Image, "camera/image", SURFACE_QOS),
+                             self.create_publisher(CameraInfo, "camera/camera_info", SURFACE_QOS),
+                             self.create_publisher(PoseStamped, "camera/pose", SURFACE_QOS))
         for srv, name, callback, group, ok_field in (
                 (SampleSurface, "sample_surface", self._on_sample_surface, queries, "success"),
                 (Disturb, "disturb", self._on_disturb, control, "accepted"),
@@ -150,6 +156,10 @@ class OceanNode(Node):
         self.add_post_set_parameters_callback(self._apply_parameters)
         self._stats = _Stats()
         self._scene_config = groups.SCENE.build(self._values)
+        self._light, self._caustics, self._camera = self._light_of(self._values)
+        self._latest = None        # the last published frame (the camera renders it)
+        self._camera_frame = None  # the camera's last image (the Rerun scene logs it)
+        self._camera_logged = None
         self._script = SceneScript(default_script(self._world)) if self._scene_config.script else None
         self._script_start = None
         self._rerun = self._open_rerun()
@@ -168,6 +178,8 @@ class OceanNode(Node):
         # at each tick, and a clock that stops or jumps cannot stop the timer.
         self._frames_group = frames
         self._timer = self._create_frame_timer(self._values["publish_rate"])
+        self._camera_group = camera
+        self._camera_timer = self._create_camera_timer(self._values["camera.rate"])
         cfg = self._world.ocean_config
         self.get_logger().info(
             f"ocean: {cfg.model}, {cfg.sea_state.spectrum}, {cfg.grid_size}^2 over {cfg.patch_size} m; parts: "
@@ -208,6 +220,12 @@ class OceanNode(Node):
             self._world.step_sph(t, max_wall_s=0.5 * period)
         for surface, (x, y) in centres.items():
             self._world.sample(surface, np.array([x]), np.array([y]), None, now=now)
+        # the light's kernels (caustics, shadows, camera) load from their cache too, when they are on
+        ocean, pool = self._world.step(now + period), self._world.step_pool(now + period)
+        if self._caustics is not None:
+            self._caustics_images(ocean, pool)
+        if self._camera is not None:
+            self._render_camera(self._camera, _Frame(ocean, None, None, pool, None, None, 0.0))
         self._world.reset()   # the simulated parts start at rest at the first tick, without the test bodies
 
     def _now(self) -> float:
@@ -216,6 +234,15 @@ class OceanNode(Node):
     def _create_frame_timer(self, rate: float):
         return self.create_timer(1.0 / rate, self._on_timer, callback_group=self._frames_group,
                                  clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def _create_camera_timer(self, rate: float):
+        return self.create_timer(1.0 / rate, self._on_camera_timer, callback_group=self._camera_group,
+                                 clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    @staticmethod
+    def _light_of(values: dict):
+        """(LightConfig, CausticsConfig or None, CameraConfig or None) of these parameter values."""
+        return groups.LIGHT.build(values), groups.CAUSTICS.build(values), groups.CAMERA.build(values)
 
     def _invalidate(self) -> None:
         """The world changed: a frame made ahead of it must not go out."""
@@ -226,6 +253,7 @@ class OceanNode(Node):
         """Stop serving: no new frames, requests refused; then wait (bounded) for running callbacks."""
         self._closing = True
         self._timer.cancel()
+        self._camera_timer.cancel()
         if not self._activity.wait_idle(SHUTDOWN_WAIT_S):
             self.get_logger().warning(f"callbacks still running after {SHUTDOWN_WAIT_S} s at shutdown")
 
@@ -307,6 +335,10 @@ class OceanNode(Node):
             self._publish_grid_info("pool", frame.pool.grid, frame.pool.t)
             self._pool_height_pub.publish(frame.pool_height)
             self._pool_surface_pub.publish(frame.pool_surface)
+        for surface, image, geometry, z in frame.caustics:
+            self._publish_grid_info(f"caustics/{surface}", geometry, frame.snapshot.t, z)
+            self._caustics_pubs[surface][0].publish(image)
+        self._latest = frame
         self._bodies_pub.publish(messages.body_poses(
             [body.position for _, _, body in self._world.bodies()], frame.height.header))
         self._publish_particles(now, period)
@@ -354,8 +386,12 @@ class OceanNode(Node):
                                           f"closed, logging stopped")
                 return
         try:
-            view = scene_frame(self._world, self._scene_config, frame.snapshot, frame.pool, self._particles_state,
+            view = scene_frame(self._world, self._light, frame.snapshot, frame.pool, self._particles_state,
                                {"ocean_step": frame.snapshot.compute_ms})
+            camera = self._camera_frame
+            if camera is not None and camera is not self._camera_logged:   # each image once
+                view = replace(view, camera=camera)
+                self._camera_logged = camera
             self._rerun.log_frame(view)
         except Exception as error:   # noqa: BLE001 - the viewer is auxiliary: say so, keep publishing
             # (a caustics receiver the surface cannot light, a full disk under the recording, ...)
@@ -373,8 +409,64 @@ class OceanNode(Node):
             pool_hdr = messages.header(pool.t, self._values["frame_id"])
             pool_height = messages.height_image(pool.height_map, pool_hdr)
             pool_surface = messages.surface_cloud(pool.grid, pool_hdr)
+        caustics = self._caustics_images(snapshot, pool) if self._caustics is not None else ()
         return _Frame(snapshot, height, surface, pool, pool_height, pool_surface,
-                      1e3 * (time.perf_counter() - start))
+                      1e3 * (time.perf_counter() - start), caustics)
+
+    def _caustics_images(self, snapshot, pool) -> tuple:
+        """(surface, 32FC1 image, geometry, receiver z) of each water's floor map: relative irradiance, flat water
+        = 1, with the bodies' shadows."""
+        out = []
+        start = time.perf_counter()
+        for surface, snap in ((OCEAN, snapshot), (POOL, pool)):
+            if snap is None:
+                continue
+            light = water_light(self._world, surface, snap.grid, self._light, self._caustics.resolution,
+                                bodies_lit=False).floor
+            rows, cols = light.irradiance.shape
+            geometry = PatchGeometry(light.origin, light.resolution, (rows, cols))
+            out.append((surface, messages.height_image(light.irradiance, messages.header(
+                snap.t, self._values["frame_id"])), geometry, light.z))
+        self._stats.caustics_ms = 1e3 * (time.perf_counter() - start)
+        return tuple(out)
+
+    def _on_camera_timer(self) -> None:
+        """One camera image of the last published frame (none while the camera is off or out of the water)."""
+        camera, frame = self._camera, self._latest
+        if self._closing or camera is None or frame is None:
+            return
+        with self._activity:
+            image = self._render_camera(camera, frame)
+            if image is None:
+                return
+            t = frame.snapshot.t if camera.surface == OCEAN else frame.pool.t
+            hdr = messages.header(t, camera.frame_id)
+            fx, fy, cx, cy = image.camera.intrinsics()
+            image_pub, info_pub, pose_pub = self._camera_pubs
+            image_pub.publish(messages.rgb8_image(image.image, hdr))
+            info_pub.publish(messages.camera_info(fx, fy, cx, cy, camera.width, camera.height, hdr))
+            pose_pub.publish(messages.pose_stamped(camera.position, image.camera.world_from_optical(),
+                                                   messages.header(t, self._values["frame_id"])))
+            self._camera_frame = image
+
+    def _render_camera(self, camera, frame: "_Frame"):
+        """The camera's CameraFrame of this frame, or None (said in the log) when it cannot see its water."""
+        snap = frame.snapshot if camera.surface == OCEAN else frame.pool
+        if snap is None:
+            return None
+        try:
+            start = time.perf_counter()
+            water = water_light(self._world, camera.surface, snap.grid, self._light,
+                                self._caustics.resolution if self._caustics is not None else CAUSTICS_BINS)
+            image = camera_image(camera, water, snap.grid, self._light)
+            self._stats.camera(1e3 * (time.perf_counter() - start))
+            return image
+        except ValueError as error:   # e.g. a wave crest above the camera: no image this time, say why
+            self.get_logger().warning(f"camera: no image: {error}", throttle_duration_sec=5.0)
+        except Exception as error:   # noqa: BLE001 - a skipped image, never a dead node
+            self.get_logger().error(f"camera image skipped: {error!r}\n{traceback.format_exc()}",
+                                    throttle_duration_sec=5.0)
+        return None
 
     def _publish_particles(self, now: float, period: float) -> None:
         """The particle fluid, stepped towards the clock with at most half a period of wall time per tick: when it
@@ -400,15 +492,20 @@ class OceanNode(Node):
     def _sim_time(self) -> bool:
         return bool(self.get_parameter("use_sim_time").value)
 
-    def _publish_grid_info(self, surface: str, grid, t: float) -> None:
-        """grid_info of a surface when its frames change geometry, sent before the first such frame, with that
-        frame's stamp as map_load_time: a frame belongs to the latest grid_info stamped at or before it."""
-        geometry = PatchGeometry(tuple(grid.origin), grid.resolution, grid.shape)
-        if self._grid_published.get(surface) == geometry:
+    def _publish_grid_info(self, surface: str, grid, t: float, z: float = 0.0) -> None:
+        """grid_info of a surface (or "caustics/<surface>": its map, a PatchGeometry) when its frames change
+        geometry, sent before the first such frame, with that frame's stamp as map_load_time: a frame belongs to
+        the latest grid_info stamped at or before it."""
+        geometry = grid if isinstance(grid, PatchGeometry) else PatchGeometry(tuple(grid.origin), grid.resolution,
+                                                                             grid.shape)
+        if self._grid_published.get(surface) == (geometry, z):
             return
-        self._grid_published[surface] = geometry
-        publisher = self._grid_info_pub if surface == OCEAN else self._pool_grid_info_pub
-        publisher.publish(messages.grid_info(geometry, t))
+        self._grid_published[surface] = (geometry, z)
+        if surface.startswith("caustics/"):
+            publisher = self._caustics_pubs[surface.split("/")[1]][1]
+        else:
+            publisher = self._grid_info_pub if surface == OCEAN else self._pool_grid_info_pub
+        publisher.publish(messages.grid_info(geometry, t, z))
 
     def _status_values(self, t: float) -> dict[str, str]:
         cfg = self._world.ocean_config
@@ -419,7 +516,15 @@ class OceanNode(Node):
                 "surfaces": ",".join(self._world.surfaces), "bodies": str(len(self._world.bodies())),
                 "clock_jumps_back": str(self._world.clock_events["jumps_back"]),
                 "clock_jumps_forward": str(self._world.clock_events["jumps_forward"]),
-                "frames_skipped": str(self._stats.skipped), **self._particle_status()}
+                "frames_skipped": str(self._stats.skipped), **self._light_status(), **self._particle_status()}
+
+    def _light_status(self) -> dict[str, str]:
+        out = {}
+        if self._caustics is not None:
+            out["caustics_ms"] = f"{self._stats.caustics_ms:.2f}"
+        if self._camera is not None:
+            out.update(self._stats.camera_status())
+        return out
 
     def _particle_status(self) -> dict[str, str]:
         state = self._particles_state
@@ -529,6 +634,7 @@ class OceanNode(Node):
             if fixed:
                 raise ValueError(f"{', '.join(fixed)}: read at start only (restart the node to change)")
             config = groups.world_config_from(candidate)
+            _check_camera(*self._light_of(candidate), config)
             change = self._world.prepare(config.ocean, config.pool, config.ripples, config.sph)
         except Exception as error:   # noqa: BLE001 - ValueError, MemoryError (a size that cannot be allocated)...
             reason = str(error) or repr(error)
@@ -552,11 +658,36 @@ class OceanNode(Node):
             self.get_logger().error(f"parameter change not applied: {error}")
             return
         old, self._values = self._values, candidate
+        self._light, self._caustics, self._camera = self._light_of(candidate)
         self._invalidate()
         if candidate["publish_rate"] != old["publish_rate"]:
             self._timer.cancel()
             self.destroy_timer(self._timer)
             self._timer = self._create_frame_timer(candidate["publish_rate"])
+        if candidate["camera.rate"] != old["camera.rate"]:
+            self._camera_timer.cancel()
+            self.destroy_timer(self._camera_timer)
+            self._camera_timer = self._create_camera_timer(candidate["camera.rate"])
+
+
+def _check_camera(light, caustics, camera, config) -> None:
+    """A camera must be in its water: below the rest level, above the floor, inside the pool (ValueError)."""
+    if camera is None:
+        return
+    x, y, z = camera.position
+    if camera.surface == POOL:
+        pool = config.pool
+        if pool is None:
+            raise ValueError("camera.surface pool: the pool is not enabled (pool.enabled)")
+        (ox, oy), floor = pool.origin, -pool.depth
+        if not (ox < x < ox + pool.size_x and oy < y < oy + pool.size_y):
+            raise ValueError(f"camera.position ({x:g}, {y:g}) is outside the pool ({ox:g} .. {ox + pool.size_x:g}, "
+                             f"{oy:g} .. {oy + pool.size_y:g})")
+    else:
+        floor = -light.ocean_floor_depth
+    if not floor < z < 0.0:
+        raise ValueError(f"camera.position_z = {z:g} m must lie under the water, between the floor ({floor:g} m) and "
+                         f"the rest level (0 m)")
 
 
 @functools.lru_cache(maxsize=8)
@@ -574,6 +705,7 @@ class _Frame:
     pool_height: Image | None
     pool_surface: PointCloud2 | None
     convert_ms: float
+    caustics: tuple = ()   # (surface, Image, geometry, z) of each caustics map
 
 
 class _Stats:
@@ -584,6 +716,19 @@ class _Stats:
         self._publish = []
         self._window_start = time.monotonic()
         self.skipped = 0   # frames skipped by an unexpected error (since start)
+        self.caustics_ms = 0.0   # the last frame's caustics maps
+        self._camera_ms = []
+        self._camera_window = time.monotonic()
+
+    def camera(self, ms: float) -> None:
+        self._camera_ms.append(ms)
+
+    def camera_status(self) -> dict[str, str]:
+        elapsed = max(time.monotonic() - self._camera_window, 1e-9)
+        out = {"camera_ms_median": f"{np.median(self._camera_ms) if self._camera_ms else 0.0:.2f}",
+               "camera_rate_hz": f"{len(self._camera_ms) / elapsed:.2f}"}
+        self._camera_ms, self._camera_window = [], time.monotonic()
+        return out
 
     def frame(self, compute_ms: float, publish_ms: float) -> None:
         self._compute.append(compute_ms)

@@ -2,10 +2,11 @@
 
 ``TestScene`` owns a ``World`` (ocean with ripples and floating bodies, the pool with dropped bodies, the SPH
 tank) and a ``SceneScript`` of scripted "user" actions (bodies dropped, disturbances) at scene times; each
-``frame(t)`` steps everything to simulated time t and adds what the viewer shows beyond the surfaces: caustics
-on the ocean floor, the pool floor and on the top of submerged bodies (``water_sim.optics``), probe heights and
-step times. The Rerun adapter (``water_sim.viz.rerun_scene``) logs these frames; the ROS node builds the same
-frames from its own world (``scene_frame``), so the viewer, the topics and the services show the same water.
+``frame(t)`` steps everything to simulated time t and adds what the viewer shows beyond the surfaces: the light
+under each water (caustics and shadows on the floors and the bodies, ``water_sim.optics.underwater``), the
+underwater camera's image, probe heights and step times. The Rerun adapter (``water_sim.viz.rerun_scene``) logs
+these frames; the ROS node builds the same frames from its own world (``scene_frame``), so the viewer, the
+topics and the services show the same water.
 """
 from __future__ import annotations
 
@@ -16,32 +17,33 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from water_sim.config.schema import check_settings, setting
-from water_sim.optics.caustics import ReceiverGrid, caustics_from_grid
+from water_sim.optics.camera import BodyShape, HorizontalLight, PinholeCamera, UnderwaterView, render
+from water_sim.optics.caustics import ReceiverGrid, flat_water_ray
+from water_sim.optics.underwater import (
+    CameraConfig,
+    LightConfig,
+    blockers,
+    body_light,
+    receiver_light,
+    sun_transmission,
+)
 from water_sim.world import OCEAN, POOL, SPH, OceanSnapshot, ParticleSnapshot, PoolSnapshot, World
 
 SPH_REPEAT_S = 6.0
 """The scripted dam break is released again this often (s): the surge is the interesting part."""
-CAUSTICS_MAX_CELLS = 256
-"""Caustic receivers are at most this many bins across (a finer receiver only adds splat noise)."""
+CAUSTICS_BINS = 256
+"""Bins along the longer side of the viewer's floor maps."""
+BODY_ALBEDO = {OCEAN: (0.78, 0.35, 0.16), POOL: (0.88, 0.70, 0.24)}
+"""Linear RGB of the bodies as the camera sees them (the viewer's colours)."""
 
 
 @dataclass(frozen=True)
 class SceneConfig:
-    """The light and the scripted actions of the test scene."""
+    """The scripted actions of the test scene."""
     script: bool = setting(False, "Run the test scene's scripted bodies and disturbances")
-    sun_elevation: float = setting(60.0, "Sun elevation above the horizon", unit="deg", low=5.0, high=90.0)
-    sun_azimuth: float = setting(30.0, "Direction the sunlight comes from (from +x towards +y)", unit="deg",
-                                 low=-360.0, high=360.0)
-    ocean_floor_depth: float = setting(10.0, "Depth of the caustics-lit ocean floor below the mean level",
-                                       unit="m", low=0.5, high=1000.0)
 
     def __post_init__(self):
         check_settings(self)
-
-    def sun_direction(self) -> np.ndarray:
-        """Unit vector along the sunlight (pointing down, from the sun)."""
-        el, az = math.radians(self.sun_elevation), math.radians(self.sun_azimuth)
-        return np.array([-math.cos(el) * math.cos(az), -math.cos(el) * math.sin(az), -math.sin(el)])
 
 
 @dataclass(frozen=True)
@@ -130,10 +132,38 @@ class SceneScript:
 
 @dataclass(frozen=True)
 class Caustics:
-    """Irradiance relative to flat water without losses, on a horizontal receiver at height z."""
+    """Irradiance relative to flat water without losses (caustics x shadows), on a horizontal receiver at height z,
+    and the sun's Beer-Lambert transmission to it per channel (R, G, B)."""
     receiver: ReceiverGrid
     z: float
     irradiance: np.ndarray     # float32 (rows, cols)
+    transmission: np.ndarray = field(default_factory=lambda: np.ones(3))
+
+
+@dataclass(frozen=True)
+class WaterLight:
+    """The light under one water for one frame: its floor, and every body on it with its light slices."""
+    surface: str
+    periodic: bool
+    mean_level: float
+    floor: HorizontalLight
+    bodies: tuple[BodyShape, ...]
+    body_ids: tuple[int, ...]
+
+    def caustics(self, light: LightConfig) -> Caustics:
+        f = self.floor
+        rows, cols = f.irradiance.shape
+        receiver = ReceiverGrid(f.origin, f.resolution, (rows, cols), f.periodic)
+        ray = flat_water_ray(light.sun_direction())
+        return Caustics(receiver, f.z, f.irradiance, sun_transmission(self.mean_level - f.z, ray, light.absorption()))
+
+
+@dataclass(frozen=True)
+class CameraFrame:
+    """The underwater camera's image (rgb8, rows top to bottom) and the camera it was taken with."""
+    surface: str
+    camera: PinholeCamera
+    image: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -160,48 +190,72 @@ class SceneFrame:
     sph_config: object = None                       # the particle scene's SPHConfig (tank, obstacles)
     probes: dict = field(default_factory=dict)     # name -> value (m, %, ...), plotted
     timings_ms: dict = field(default_factory=dict)  # name -> ms
+    camera: CameraFrame | None = None
 
 
-def _receiver_over(geometry, periodic: bool) -> ReceiverGrid:
-    """A receiver covering a surface's patch, at its resolution or coarser (a divisor of its shape)."""
-    rows, cols = geometry.shape
-    factor = next(f for f in range(math.ceil(max(rows, cols) / CAUSTICS_MAX_CELLS), rows + 1)
-                  if rows % f == 0 and cols % f == 0)
-    return ReceiverGrid.covering(geometry, periodic=periodic, coarsen=factor)
+def water_light(world: World, surface: str, grid, light: LightConfig, bins: int, bodies_lit: bool = True) -> WaterLight:
+    """The light under ``surface`` (OCEAN or POOL) whose grid this frame is ``grid``: its floor map (``bins`` along
+    the longer side; the ocean's is one periodic tile at light.ocean_floor_depth, the pool's its floor) and, with
+    ``bodies_lit``, the light slices of the bodies on it, all shadowed by those bodies."""
+    periodic = surface == OCEAN
+    part = world.ocean if periodic else world.pool
+    floor_z = -light.ocean_floor_depth if periodic else -world.pool.depth
+    level = 0.0   # both waters rest at z = 0 (REP-103 z up)
+    sun = light.sun_direction()
+    entries = [(body_id, body) for body_id, s, body in world.bodies() if s == surface]
+    shapes = [BodyShape(body.shape, tuple(map(float, body.position)), body.half_extent, BODY_ALBEDO[surface])
+              for _, body in entries]
+    geo = blockers(shapes)
+    receiver = ReceiverGrid.covering(part.geometry, periodic, bins)
+    floor = receiver_light(grid, periodic, receiver, floor_z, sun, geo, level)
+    lit = tuple(BodyShape(b.kind, b.centre, b.half_extent, b.albedo,
+                          body_light(grid, periodic, b, k, sun, geo, level) if bodies_lit else ())
+                for k, b in enumerate(shapes))
+    return WaterLight(surface, periodic, level, floor, lit, tuple(i for i, _ in entries))
 
 
-def scene_frame(world: World, config: SceneConfig, ocean: OceanSnapshot, pool: PoolSnapshot | None,
-                sph: ParticleSnapshot | None, timings_ms: dict | None = None) -> SceneFrame:
-    """The frame the viewer shows for these snapshots: caustics under the ocean, the pool and on submerged bodies
-    (sunlight refracted by each surface), bodies, probes."""
+def pinhole(config: CameraConfig) -> PinholeCamera:
+    return PinholeCamera(config.position, config.yaw, config.pitch, config.fov, config.width, config.height)
+
+
+def camera_image(camera: CameraConfig, water: WaterLight, grid, light: LightConfig) -> CameraFrame:
+    """What the underwater camera sees of this water (ValueError: the camera is not in it)."""
+    view = UnderwaterView(grid, water.mean_level, water.floor, water.bodies, tuple(light.sun_direction()),
+                          tuple(light.absorption()), surface_periodic=water.periodic)
+    cam = pinhole(camera)
+    return CameraFrame(camera.surface, cam, render(cam, view))
+
+
+def scene_frame(world: World, light: LightConfig, ocean: OceanSnapshot, pool: PoolSnapshot | None,
+                sph: ParticleSnapshot | None, timings_ms: dict | None = None, camera: CameraConfig | None = None,
+                bins: int = CAUSTICS_BINS) -> SceneFrame:
+    """The frame the viewer shows for these snapshots: the light under the ocean and the pool (caustics and the
+    bodies' shadows on the floors, light on the bodies), bodies, the camera's image, probes."""
     timings = dict(timings_ms or {})
     start = time.perf_counter()
-    sun = config.sun_direction()
-    ocean_floor_z = -config.ocean_floor_depth
-    o_receiver = _receiver_over(world.ocean.geometry, periodic=True)
-    ocean_floor = Caustics(o_receiver, ocean_floor_z,
-                           caustics_from_grid(ocean.grid, sun, ocean_floor_z, o_receiver))
-    pool_floor = None
+    waters = {OCEAN: water_light(world, OCEAN, ocean.grid, light, bins)}
     if pool is not None and world.pool is not None:
-        p_receiver = _receiver_over(world.pool.geometry, periodic=False)
-        pool_floor = Caustics(p_receiver, -world.pool.depth,
-                              caustics_from_grid(pool.grid, sun, -world.pool.depth, p_receiver))
-    bodies = []
-    for body_id, surface, body in world.bodies():
-        hx, hy, hz = body.half_extent
-        top = float(body.position[2]) + hz
-        caustics = None
-        # A box under the pool's water catches the refracted sunlight on its top face (the floor under it is
-        # still lit as if the box were not there: no shadowing, see optics.caustics).
-        if surface == POOL and pool_floor is not None and body.shape == "box" \
-                and top < float(np.min(pool.grid.z)) - 0.02:
-            res = 0.5 * world.pool.geometry.resolution
-            receiver = ReceiverGrid(origin=(float(body.position[0]) - hx, float(body.position[1]) - hy),
-                                    resolution=res, shape=(max(2, round(2 * hy / res)), max(2, round(2 * hx / res))))
-            caustics = Caustics(receiver, top, caustics_from_grid(pool.grid, sun, top, receiver))
-        bodies.append(BodyView(body_id, body.name, surface, body.shape, tuple(float(s) for s in body.size),
-                               tuple(float(p) for p in body.position), caustics))
+        waters[POOL] = water_light(world, POOL, pool.grid, light, bins)
+    tops = {}
+    for water in waters.values():
+        for body_id, body in zip(water.body_ids, water.bodies):
+            top = body.centre[2] + body.half_extent[2]
+            if body.kind == "box" and body.light and body.light[-1].z == top:   # under water: its top face is lit
+                s = body.light[-1]
+                rows, cols = s.irradiance.shape
+                tops[body_id] = Caustics(ReceiverGrid(s.origin, s.resolution, (rows, cols)), s.z, s.irradiance,
+                                         sun_transmission(water.mean_level - s.z, flat_water_ray(
+                                             light.sun_direction()), light.absorption()))
+    bodies = tuple(BodyView(body_id, body.name, surface, body.shape, tuple(float(s) for s in body.size),
+                            tuple(float(p) for p in body.position), tops.get(body_id))
+                   for body_id, surface, body in world.bodies())
     timings["optics"] = 1e3 * (time.perf_counter() - start)
+    camera_frame = None
+    if camera is not None and camera.surface in waters:
+        start = time.perf_counter()
+        grid = ocean.grid if camera.surface == OCEAN else pool.grid
+        camera_frame = camera_image(camera, waters[camera.surface], grid, light)
+        timings["camera"] = 1e3 * (time.perf_counter() - start)
     probes = {"ocean_centre_height_m": float(_centre(ocean.height_map))}
     if pool is not None:
         probes["pool_centre_height_m"] = float(_centre(pool.height_map))
@@ -216,9 +270,9 @@ def scene_frame(world: World, config: SceneConfig, ocean: OceanSnapshot, pool: P
             # Martin & Moyce's (1952) surge front Z = x_front / a (front: the farthest particle's edge)
             front = float(np.max(sph.positions[:, 0])) - cfg.origin[0] + 0.5 * cfg.particle_spacing
             probes["sph_front_Z"] = front / cfg.column_width
-    t = ocean.t
-    return SceneFrame(t, ocean, pool, sph, tuple(bodies), ocean_floor, pool_floor, world.sph_config, probes,
-                      timings)
+    pool_floor = waters[POOL].caustics(light) if POOL in waters else None
+    return SceneFrame(ocean.t, ocean, pool, sph, bodies, waters[OCEAN].caustics(light), pool_floor,
+                      world.sph_config, probes, timings, camera_frame)
 
 
 def _centre(a: np.ndarray) -> float:
@@ -230,9 +284,13 @@ class TestScene:
 
     __test__ = False   # not a pytest class
 
-    def __init__(self, world: World, config: SceneConfig | None = None):
+    def __init__(self, world: World, config: SceneConfig | None = None, light: LightConfig | None = None,
+                 camera: CameraConfig | None = None, bins: int = CAUSTICS_BINS):
         self.world = world
         self.config = SceneConfig(script=True) if config is None else config
+        self.light = LightConfig() if light is None else light
+        self.camera = camera
+        self.bins = bins
         self.script = SceneScript(default_script(world) if self.config.script else ())
         self.log: list[str] = []   # what the script did (and what was refused), in order
 
@@ -252,4 +310,4 @@ class TestScene:
         start = time.perf_counter()
         sph = self.world.step_sph(t)
         timings["sph"] = 1e3 * (time.perf_counter() - start)
-        return scene_frame(self.world, self.config, ocean, pool, sph, timings)
+        return scene_frame(self.world, self.light, ocean, pool, sph, timings, self.camera, self.bins)

@@ -31,9 +31,29 @@ def default_config() -> Path:
 
 def build_scene(config_file: Path):
     from water_sim.config import groups
-    from water_sim.scene import TestScene
+    from water_sim.scene import CAUSTICS_BINS, TestScene
     values = groups.load_parameter_file(config_file)
-    return TestScene(groups.world_from(values), groups.SCENE.build(values))
+    caustics = groups.CAUSTICS.build(values)
+    return TestScene(groups.world_from(values), groups.SCENE.build(values), groups.LIGHT.build(values),
+                     groups.CAMERA.build(values), caustics.resolution if caustics is not None else CAUSTICS_BINS)
+
+
+def write_png(path: Path, rgb) -> None:
+    """An 8-bit RGB PNG of a uint8 (rows, cols, 3) array (zlib only: no imaging library needed)."""
+    import struct
+    import zlib
+
+    import numpy as np
+    rgb = np.ascontiguousarray(rgb, dtype=np.uint8)
+    rows, cols, _ = rgb.shape
+    raw = b"".join(b"\x00" + rgb[r].tobytes() for r in range(rows))   # filter type 0 per row
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
+
+    header = struct.pack(">IIBBBBB", cols, rows, 8, 2, 0, 0, 0)
+    Path(path).write_bytes(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IDAT", zlib.compress(raw, 9))
+                           + chunk(b"IEND", b""))
 
 
 def main(argv=None) -> int:
@@ -47,6 +67,7 @@ def main(argv=None) -> int:
     parser.add_argument("--port", type=int, default=9876, help="gRPC port of --serve")
     parser.add_argument("--connect", default=None, help="stream to a running viewer at this URL instead")
     parser.add_argument("--config", type=Path, default=None, help="ROS 2 parameter YAML (default: test_scene)")
+    parser.add_argument("--camera-png", type=Path, default=None, help="also write the camera's last image (PNG)")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s: %(message)s")
     if not (args.save or args.serve or args.connect):
@@ -92,6 +113,9 @@ def main(argv=None) -> int:
                          t, k / (now - start), t / (now - start), logger.log_ms[-1])
         for line in scene.log:
             LOG.info("script: %s", line)
+        if args.camera_png and frame.camera is not None:
+            write_png(args.camera_png, frame.camera.image)
+            LOG.info("camera image written to %s", args.camera_png)
         wall = time.perf_counter() - start
         LOG.info("done: %d frames, %.2f s simulated in %.1f s wall", k, (k - 1) / args.fps, wall)
         if args.serve:

@@ -28,7 +28,7 @@ import rerun.blueprint as rrb
 
 from water_sim.constants import WATER_REFRACTIVE_INDEX
 from water_sim.optics.fresnel import reflectance
-from water_sim.scene import BodyView, Caustics, SceneFrame
+from water_sim.scene import BodyView, CameraFrame, Caustics, SceneFrame
 
 APPLICATION_ID = "water_sim"
 MODES = ("save", "serve", "connect")
@@ -49,7 +49,7 @@ _FLOOR = np.array([194, 178, 128], np.float64)   # sand
 SCALAR_GROUPS = {
     "plots/probes/centre_heights_m": ("ocean_centre_height_m", "pool_centre_height_m"),
     "plots/sph/density_error_pct": ("sph_density_error_mean_pct", "sph_density_error_max_pct"),
-    "plots/timing/step_ms": ("ocean", "ocean_step", "pool", "sph", "optics", "logging"),
+    "plots/timing/step_ms": ("ocean", "ocean_step", "pool", "sph", "optics", "camera", "logging"),
 }
 """Plot entities that carry several series (probe names of SceneFrame.probes / timings_ms)."""
 _GROUPED = {n for names in SCALAR_GROUPS.values() for n in names}
@@ -139,9 +139,19 @@ def _receiver_vertices(c: Caustics, z_offset: float = 0.0) -> np.ndarray:
                                 dtype=np.float32)
 
 
-def floor_colours(irradiance: np.ndarray) -> np.ndarray:
+_FLOOR_RGB = _FLOOR[None, :] * np.clip(np.linspace(0.0, IRRADIANCE_MAX, 256)[:, None] * 0.45 + 0.1, 0, 1.15) * \
+    np.array([0.85, 0.95, 1.0])
+
+
+def floor_colours(irradiance: np.ndarray, transmission=None) -> np.ndarray:
+    """Sand lit by the caustics; with ``transmission`` (R, G, B) the water's absorption on the sun's way down
+    (the light that reaches a deep floor is blue-green), brightened by 1 / its blue-green mean so that the
+    caustics stay visible at depth."""
     idx = np.clip((irradiance.ravel() * (255.0 / IRRADIANCE_MAX)).astype(np.int32), 0, 255)
-    return _FLOOR_LUT[idx]
+    if transmission is None:
+        return _FLOOR_LUT[idx]
+    t = np.asarray(transmission, np.float64)
+    return _pack(_FLOOR_RGB[idx] * (t / max(float(t[1:].mean()), 1e-3)))
 
 
 def _image(values: np.ndarray, lut: np.ndarray, low: float, high: float) -> np.ndarray:
@@ -154,12 +164,14 @@ def _image(values: np.ndarray, lut: np.ndarray, low: float, high: float) -> np.n
 
 def blueprint(pool_eye=None, sph_eye=None) -> rrb.Blueprint:
     views3d = [rrb.Spatial3DView(name="Ocean", origin="world",
-                                 contents=["+ world/ocean/**", "+ world/floor/ocean/**", "+ world/bodies/**"],
+                                 contents=["+ world/ocean/**", "+ world/floor/ocean/**", "+ world/bodies/**",
+                                           "+ world/camera/**"],
                                  background=[150, 190, 225],
                                  eye_controls=rrb.EyeControls3D(position=OCEAN_EYE[0], look_target=OCEAN_EYE[1]))]
     if pool_eye is not None:
         views3d.append(rrb.Spatial3DView(name="Pool", origin="world",
-                                         contents=["+ world/pool/**", "+ world/floor/pool/**", "+ world/bodies/**"],
+                                         contents=["+ world/pool/**", "+ world/floor/pool/**", "+ world/bodies/**",
+                                                   "+ world/camera/**"],
                                          background=[150, 190, 225],
                                          eye_controls=rrb.EyeControls3D(position=pool_eye[0],
                                                                         look_target=pool_eye[1])))
@@ -170,6 +182,7 @@ def blueprint(pool_eye=None, sph_eye=None) -> rrb.Blueprint:
                                                                         look_target=sph_eye[1])))
     images = [rrb.Spatial2DView(name=f"{w} {kind}", origin=f"images/{w}/{kind}")
               for w in ("ocean", "pool") for kind in ("height", "caustics")]
+    images.append(rrb.Spatial2DView(name="underwater camera", origin="world/camera"))
     plots = [rrb.TimeSeriesView(name="Heights (m)", origin="plots", contents=["+ plots/probes/**",
                                                                          "+ plots/bodies/**"]),
              rrb.TimeSeriesView(name="Step times (ms)", origin="plots/timing"),
@@ -261,6 +274,8 @@ class RerunScene:
             self._height_image("pool", frame.pool.height_map, scale=0.1)
         for body in frame.bodies:
             self._body(body)
+        if frame.camera is not None:
+            self._camera(frame.camera)
         if frame.sph is not None:
             self._particles(frame)
         self._scalars(frame, progress or {})
@@ -310,7 +325,8 @@ class RerunScene:
             rows, cols = caustics.receiver.shape
             self.rec.log(path, rr.Mesh3D.from_fields(vertex_positions=_receiver_vertices(caustics),
                                                      triangle_indices=grid_triangles(rows, cols)), static=True)
-        self.rec.log(path, rr.Mesh3D.from_fields(vertex_colors=floor_colours(caustics.irradiance)))
+        self.rec.log(path, rr.Mesh3D.from_fields(vertex_colors=floor_colours(caustics.irradiance,
+                                                                            caustics.transmission)))
         image = np.clip(caustics.irradiance[::-1] * (255.0 / IRRADIANCE_MAX), 0, 255).astype(np.uint8)
         self.rec.log(f"images/{water}/caustics", rr.Image(image, color_model="L"))
 
@@ -340,7 +356,19 @@ class RerunScene:
                 rows, cols = body.caustics.receiver.shape
                 self.rec.log(cpath, rr.Mesh3D.from_fields(vertex_positions=local,
                                                           triangle_indices=grid_triangles(rows, cols)), static=True)
-            self.rec.log(cpath, rr.Mesh3D.from_fields(vertex_colors=floor_colours(body.caustics.irradiance)))
+            self.rec.log(cpath, rr.Mesh3D.from_fields(vertex_colors=floor_colours(body.caustics.irradiance,
+                                                                                 body.caustics.transmission)))
+
+    def _camera(self, view: CameraFrame) -> None:
+        """The underwater camera: its pose and pinhole (the 3D views draw its frustum) and its image."""
+        cam = view.camera
+        fx, fy, cx, cy = cam.intrinsics()
+        self.rec.log("world/camera", rr.Transform3D(translation=cam.position, mat3x3=cam.world_from_optical()))
+        # Rerun puts pixel centres at +0.5 (ROS and OpenCV at integers): the same principal point, shifted
+        self.rec.log("world/camera", rr.Pinhole(focal_length=[fx, fy], principal_point=[cx + 0.5, cy + 0.5],
+                                                width=cam.width, height=cam.height, camera_xyz=rr.ViewCoordinates.RDF,
+                                                image_plane_distance=0.3))
+        self.rec.log("world/camera/image", rr.Image(view.image, color_model="RGB"))
 
     def _particles(self, frame: SceneFrame) -> None:
         sph = frame.sph
