@@ -223,7 +223,7 @@ class OceanNode(Node):
         # the light's kernels (caustics, shadows, camera) load from their cache too, when they are on
         ocean, pool = self._world.step(now + period), self._world.step_pool(now + period)
         if self._caustics is not None:
-            self._caustics_images(ocean, pool)
+            self._caustics_images(ocean, pool, self._caustics)
         if self._camera is not None:
             self._render_camera(self._camera, _Frame(ocean, None, None, pool, None, None, 0.0))
         self._world.reset()   # the simulated parts start at rest at the first tick, without the test bodies
@@ -409,11 +409,12 @@ class OceanNode(Node):
             pool_hdr = messages.header(pool.t, self._values["frame_id"])
             pool_height = messages.height_image(pool.height_map, pool_hdr)
             pool_surface = messages.surface_cloud(pool.grid, pool_hdr)
-        caustics = self._caustics_images(snapshot, pool) if self._caustics is not None else ()
+        settings = self._caustics   # read once: a parameter change may replace it meanwhile
+        caustics = self._caustics_images(snapshot, pool, settings) if settings is not None else ()
         return _Frame(snapshot, height, surface, pool, pool_height, pool_surface,
                       1e3 * (time.perf_counter() - start), caustics)
 
-    def _caustics_images(self, snapshot, pool) -> tuple:
+    def _caustics_images(self, snapshot, pool, settings) -> tuple:
         """(surface, 32FC1 image, geometry, receiver z) of each water's floor map: relative irradiance, flat water
         = 1, with the bodies' shadows."""
         out = []
@@ -421,7 +422,7 @@ class OceanNode(Node):
         for surface, snap in ((OCEAN, snapshot), (POOL, pool)):
             if snap is None:
                 continue
-            light = water_light(self._world, surface, snap.grid, self._light, self._caustics.resolution,
+            light = water_light(self._world, surface, snap.grid, self._light, settings.resolution,
                                 bodies_lit=False).floor
             rows, cols = light.irradiance.shape
             geometry = PatchGeometry(light.origin, light.resolution, (rows, cols))
@@ -456,8 +457,9 @@ class OceanNode(Node):
             return None
         try:
             start = time.perf_counter()
+            caustics = self._caustics
             water = water_light(self._world, camera.surface, snap.grid, self._light,
-                                self._caustics.resolution if self._caustics is not None else CAUSTICS_BINS)
+                                caustics.resolution if caustics is not None else CAUSTICS_BINS)
             image = camera_image(camera, water, snap.grid, self._light)
             self._stats.camera(1e3 * (time.perf_counter() - start))
             return image
