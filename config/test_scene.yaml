@@ -49,7 +49,7 @@
     scene.ocean_floor_depth: 10.0
     scene.absorption_scale: 1.0  # pure water (Pope & Fry 1997)
     caustics.enabled: true       # topics caustics/ocean/image, caustics/pool/image
-    caustics.resolution: 256
+    caustics.resolution: 200     # the pool's 5 cm cells; 1.28 m bins on the ocean floor
     camera.enabled: true         # topics camera/image, camera/camera_info, camera/pose
     camera.surface: pool
     camera.position_x: 151.0

@@ -90,7 +90,6 @@ def test_cli_writes_every_entity_with_its_shape_and_frame_count(recording):
         "/images/pool/height": ("Image:buffer", n_pool * 4),
         "/images/ocean/caustics": ("Image:buffer", n_ocean_floor),
         "/images/pool/caustics": ("Image:buffer", n_pool_floor),
-        "/world/camera/image": ("Image:buffer", values["camera.width"] * values["camera.height"] * 3),
         "/plots/probes/centre_heights_m": ("Scalars:scalars", 2),   # ocean, pool
         "/plots/sph/density_error_pct": ("Scalars:scalars", 2),     # mean, max
         "/plots/sph/sph_front_Z": ("Scalars:scalars", 1),
@@ -118,6 +117,11 @@ def test_cli_writes_every_entity_with_its_shape_and_frame_count(recording):
         assert entry["times"], name
         assert "Transform3D:translation" in entry["last"]
     assert "/world/bodies/sunken_block/caustics" in rec   # the submerged block's lit top
+    # the camera's image at camera.rate (5 Hz: every other frame), with its pinhole
+    image = rec["/world/camera/image"]
+    assert len(image["times"]) == int(DURATION * values["camera.rate"]) + 1
+    assert len(image["last"]["EncodedImage:blob"][0]) > 1000                # a JPEG of the image
+    assert "Pinhole:image_from_camera" in rec["/world/camera"]["last"]
     assert "sim_time" in log and "frames/s" in log   # progress is reported while it runs
 
 

@@ -291,6 +291,7 @@ class TestScene:
         self.light = LightConfig() if light is None else light
         self.camera = camera
         self.bins = bins
+        self._next_image = 0.0   # scene time of the camera's next image (at camera.rate)
         self.script = SceneScript(default_script(world) if self.config.script else ())
         self.log: list[str] = []   # what the script did (and what was refused), in order
 
@@ -310,4 +311,8 @@ class TestScene:
         start = time.perf_counter()
         sph = self.world.step_sph(t)
         timings["sph"] = 1e3 * (time.perf_counter() - start)
-        return scene_frame(self.world, self.light, ocean, pool, sph, timings, self.camera, self.bins)
+        camera = None
+        if self.camera is not None and t >= self._next_image:
+            camera = self.camera
+            self._next_image = max(self._next_image + 1.0 / camera.rate, t)
+        return scene_frame(self.world, self.light, ocean, pool, sph, timings, camera, self.bins)

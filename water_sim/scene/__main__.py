@@ -101,10 +101,12 @@ def main(argv=None) -> int:
     start = time.perf_counter()
     report_every = max(1, int(round(PROGRESS_EVERY_SIM_S * args.fps)))
     k = 0
+    last_image = None
     try:
         while not stop["now"] and (frames is None or k <= frames):
             t = k / args.fps
             frame = scene.frame(t)
+            last_image = frame.camera if frame.camera is not None else last_image
             logger.log_frame(frame, progress={"frame_rate_hz": k / max(time.perf_counter() - start, 1e-9)})
             k += 1
             if k % report_every == 1 and k > 1:
@@ -113,8 +115,8 @@ def main(argv=None) -> int:
                          t, k / (now - start), t / (now - start), logger.log_ms[-1])
         for line in scene.log:
             LOG.info("script: %s", line)
-        if args.camera_png and frame.camera is not None:
-            write_png(args.camera_png, frame.camera.image)
+        if args.camera_png and last_image is not None:
+            write_png(args.camera_png, last_image.image)
             LOG.info("camera image written to %s", args.camera_png)
         wall = time.perf_counter() - start
         LOG.info("done: %d frames, %.2f s simulated in %.1f s wall", k, (k - 1) / args.fps, wall)

@@ -368,7 +368,8 @@ class RerunScene:
         self.rec.log("world/camera", rr.Pinhole(focal_length=[fx, fy], principal_point=[cx + 0.5, cy + 0.5],
                                                 width=cam.width, height=cam.height, camera_xyz=rr.ViewCoordinates.RDF,
                                                 image_plane_distance=0.3))
-        self.rec.log("world/camera/image", rr.Image(view.image, color_model="RGB"))
+        # JPEG (quality 90): 2-3 ms to encode, a tenth of the raw 0.9 MB of a 640 x 480 image in the recording
+        self.rec.log("world/camera/image", rr.Image(view.image, color_model="RGB").compress(jpeg_quality=90))
 
     def _particles(self, frame: SceneFrame) -> None:
         sph = frame.sph
