@@ -421,7 +421,7 @@ def _body_light(flat, meta, start, count, x, y, z):
 
 
 @nb.njit(inline="always", **JIT)
-def _hit_body(geo, ox, oy, oz, dx, dy, dz):
+def ray_body_hit(geo, ox, oy, oz, dx, dy, dz):
     """Nearest entry distance (inf when missed or the origin is inside) and outward unit normal."""
     cx, cy, cz = geo[1], geo[2], geo[3]
     if geo[0] == 0.0:   # sphere
@@ -554,7 +554,7 @@ def _render_row(v, rot, cam, intr, sz, snx, sny, snz, flat, meta, body_geo, body
             cb = cull[b, 0] * dx + cull[b, 1] * dy + cull[b, 2] * dz
             if cull[b, 3] > 0.0 and (cb >= 0.0 or cb * cb < cull[b, 3]):
                 continue   # misses the body's bounding sphere (the camera is outside it)
-            t, bx, by, bz = _hit_body(body_geo[b], ox, oy, oz, dx, dy, dz)
+            t, bx, by, bz = ray_body_hit(body_geo[b], ox, oy, oz, dx, dy, dz)
             if t < t_hit:
                 t_hit = t
                 what = 2

@@ -22,7 +22,7 @@ import numpy as np
 
 from water_sim.config.schema import check_settings, setting
 from water_sim.constants import WATER_REFRACTIVE_INDEX
-from water_sim.optics.camera import BodyShape, HorizontalLight
+from water_sim.optics.camera import BodyShape, HorizontalLight, ray_body_hit
 from water_sim.optics.caustics import ReceiverGrid, caustics_from_grid, flat_water_ray
 from water_sim.optics.fresnel import transmittance
 
@@ -92,44 +92,16 @@ def blockers(bodies) -> np.ndarray:
 
 
 @nb.njit(inline="always", **JIT)
-def _blocked(geo, skip, px, py, pz, dx, dy, dz, t_max):
-    """Does the ray p + s d, 0 < s < t_max, pass through any body but ``skip``?"""
-    for k in range(geo.shape[0]):
-        if k == skip:
-            continue
-        cx, cy, cz = geo[k, 1], geo[k, 2], geo[k, 3]
-        if geo[k, 0] == 0.0:   # sphere: |p + s d - c| = r
-            ox, oy, oz = px - cx, py - cy, pz - cz
-            b = ox * dx + oy * dy + oz * dz
-            c = ox * ox + oy * oy + oz * oz - geo[k, 4] * geo[k, 4]
-            disc = b * b - c
-            if disc > 0.0:
-                root = math.sqrt(disc)
-                if -b + root > 0.0 and -b - root < t_max:
-                    return True
-        else:                  # axis-aligned box: slabs
-            lo, hi = 0.0, t_max
-            inside = True
-            for axis in range(3):
-                p = px if axis == 0 else (py if axis == 1 else pz)
-                d = dx if axis == 0 else (dy if axis == 1 else dz)
-                c = cx if axis == 0 else (cy if axis == 1 else cz)
-                h = geo[k, 4 + axis]
-                if abs(d) < 1e-12:
-                    if abs(p - c) > h:
-                        inside = False
-                        break
-                    continue
-                s0, s1 = (c - h - p) / d, (c + h - p) / d
-                if s0 > s1:
-                    s0, s1 = s1, s0
-                lo, hi = max(lo, s0), min(hi, s1)
-                if lo >= hi:
-                    inside = False
-                    break
-            if inside:
-                return True
-    return False
+def _blocked(body, px, py, pz, dx, dy, dz, t_max):
+    """Does the ray p + s d, 0 < s < t_max, pass through the body (a ``blockers`` row), or start inside it? The
+    intersection is the camera's (``ray_body_hit``)."""
+    t, _, _, _ = ray_body_hit(body, px, py, pz, dx, dy, dz)
+    if t < t_max:
+        return True
+    ox, oy, oz = px - body[1], py - body[2], pz - body[3]
+    if body[0] == 0.0:
+        return ox * ox + oy * oy + oz * oz <= body[4] * body[4]
+    return abs(ox) <= body[4] and abs(oy) <= body[5] and abs(oz) <= body[6]
 
 
 @nb.njit(**JIT)
@@ -152,11 +124,11 @@ def _visibility(x0, y0, res, z, level, dx, dy, dz, geo, skip, out):
         j1 = min(cols, int(math.ceil((cx + reach - x0) / res)) + 1)
         i0 = max(0, int(math.floor((cy - reach - y0) / res)))
         i1 = min(rows, int(math.ceil((cy + reach - y0) / res)) + 1)
-        one = geo[k:k + 1]
+        body = geo[k]
         for i in range(i0, i1):
             py = y0 + (i + 0.5) * res
             for j in range(j0, j1):
-                if out[i, j] != 0.0 and _blocked(one, -1, x0 + (j + 0.5) * res, py, z, dx, dy, dz, t_max):
+                if out[i, j] != 0.0 and _blocked(body, x0 + (j + 0.5) * res, py, z, dx, dy, dz, t_max):
                     out[i, j] = 0.0
 
 
