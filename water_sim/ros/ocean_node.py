@@ -164,7 +164,7 @@ class OceanNode(Node):
         self._script_start = None
         self._rerun = self._open_rerun()
         self._next_log = -math.inf
-        self._grid_published = {}   # surface -> geometry of its last grid_info
+        self._grid_published = {}   # grid_info publisher -> (geometry, z) of its last message
         self._sph_failed = None
         self._sph_dropped_logged = 0.0
         self._waiting_logged = False
@@ -328,15 +328,15 @@ class OceanNode(Node):
         elif frame.snapshot.t > now:   # the tick came early: never publish a state before its time
             time.sleep(frame.snapshot.t - now)
         start = time.perf_counter()
-        self._publish_grid_info(OCEAN, frame.snapshot.grid, frame.snapshot.t)
+        self._publish_grid_info(self._grid_info_pub, _geometry(frame.snapshot.grid), frame.snapshot.t)
         self._height_pub.publish(frame.height)
         self._surface_pub.publish(frame.surface)
         if frame.pool_height is not None:
-            self._publish_grid_info("pool", frame.pool.grid, frame.pool.t)
+            self._publish_grid_info(self._pool_grid_info_pub, _geometry(frame.pool.grid), frame.pool.t)
             self._pool_height_pub.publish(frame.pool_height)
             self._pool_surface_pub.publish(frame.pool_surface)
-        for surface, image, geometry, z in frame.caustics:
-            self._publish_grid_info(f"caustics/{surface}", geometry, frame.snapshot.t, z)
+        for surface, image, geometry, z, _ in frame.caustics:
+            self._publish_grid_info(self._caustics_pubs[surface][1], geometry, frame.snapshot.t, z)
             self._caustics_pubs[surface][0].publish(image)
         self._latest = frame
         self._bodies_pub.publish(messages.body_poses(
@@ -415,8 +415,8 @@ class OceanNode(Node):
                       1e3 * (time.perf_counter() - start), caustics)
 
     def _caustics_images(self, snapshot, pool, settings) -> tuple:
-        """(surface, 32FC1 image, geometry, receiver z) of each water's floor map: relative irradiance, flat water
-        = 1, with the bodies' shadows."""
+        """(surface, 32FC1 image, geometry, receiver z, HorizontalLight) of each water's floor map: relative
+        irradiance, flat water = 1, with the bodies' shadows (the camera renders the same floor)."""
         out = []
         start = time.perf_counter()
         for surface, snap in ((OCEAN, snapshot), (POOL, pool)):
@@ -427,7 +427,7 @@ class OceanNode(Node):
             rows, cols = light.irradiance.shape
             geometry = PatchGeometry(light.origin, light.resolution, (rows, cols))
             out.append((surface, messages.height_image(light.irradiance, messages.header(
-                snap.t, self._values["frame_id"])), geometry, light.z))
+                snap.t, self._values["frame_id"])), geometry, light.z, light))
         self._stats.caustics_ms = 1e3 * (time.perf_counter() - start)
         return tuple(out)
 
@@ -458,8 +458,9 @@ class OceanNode(Node):
         try:
             start = time.perf_counter()
             caustics = self._caustics
+            floor = next((light for s, *_, light in frame.caustics if s == camera.surface), None)
             water = water_light(self._world, camera.surface, snap.grid, self._light,
-                                caustics.resolution if caustics is not None else CAUSTICS_BINS)
+                                caustics.resolution if caustics is not None else CAUSTICS_BINS, floor=floor)
             image = camera_image(camera, water, snap.grid, self._light)
             self._stats.camera(1e3 * (time.perf_counter() - start))
             return image
@@ -494,19 +495,13 @@ class OceanNode(Node):
     def _sim_time(self) -> bool:
         return bool(self.get_parameter("use_sim_time").value)
 
-    def _publish_grid_info(self, surface: str, grid, t: float, z: float = 0.0) -> None:
-        """grid_info of a surface (or "caustics/<surface>": its map, a PatchGeometry) when its frames change
-        geometry, sent before the first such frame, with that frame's stamp as map_load_time: a frame belongs to
-        the latest grid_info stamped at or before it."""
-        geometry = grid if isinstance(grid, PatchGeometry) else PatchGeometry(tuple(grid.origin), grid.resolution,
-                                                                             grid.shape)
-        if self._grid_published.get(surface) == (geometry, z):
+    def _publish_grid_info(self, publisher, geometry: PatchGeometry, t: float, z: float = 0.0) -> None:
+        """A grid_info (a surface's, or a caustics map's at height z) when its frames change geometry, sent before
+        the first such frame, with that frame's stamp as map_load_time: a frame belongs to the latest grid_info
+        stamped at or before it."""
+        if self._grid_published.get(publisher) == (geometry, z):
             return
-        self._grid_published[surface] = (geometry, z)
-        if surface.startswith("caustics/"):
-            publisher = self._caustics_pubs[surface.split("/")[1]][1]
-        else:
-            publisher = self._grid_info_pub if surface == OCEAN else self._pool_grid_info_pub
+        self._grid_published[publisher] = (geometry, z)
         publisher.publish(messages.grid_info(geometry, t, z))
 
     def _status_values(self, t: float) -> dict[str, str]:
@@ -672,6 +667,10 @@ class OceanNode(Node):
             self._camera_timer = self._create_camera_timer(candidate["camera.rate"])
 
 
+def _geometry(grid) -> PatchGeometry:
+    return PatchGeometry(tuple(grid.origin), grid.resolution, grid.shape)
+
+
 def _check_camera(light, caustics, camera, config) -> None:
     """A camera must be in its water: below the rest level, above the floor, inside the pool (ValueError)."""
     if camera is None:
@@ -707,7 +706,7 @@ class _Frame:
     pool_height: Image | None
     pool_surface: PointCloud2 | None
     convert_ms: float
-    caustics: tuple = ()   # (surface, Image, geometry, z) of each caustics map
+    caustics: tuple = ()   # (surface, Image, geometry, z, HorizontalLight) of each caustics map
 
 
 class _Stats:

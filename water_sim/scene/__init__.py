@@ -150,8 +150,9 @@ class WaterLight:
     bodies: tuple[BodyShape, ...]
     body_ids: tuple[int, ...]
 
-    def caustics(self, light: LightConfig) -> Caustics:
-        f = self.floor
+    def caustics(self, light: LightConfig, of: HorizontalLight | None = None) -> Caustics:
+        """The viewer's Caustics of the floor (or of one of the bodies' slices), with the sun's absorption."""
+        f = self.floor if of is None else of
         rows, cols = f.irradiance.shape
         receiver = ReceiverGrid(f.origin, f.resolution, (rows, cols), f.periodic)
         ray = flat_water_ray(light.sun_direction())
@@ -193,10 +194,12 @@ class SceneFrame:
     camera: CameraFrame | None = None
 
 
-def water_light(world: World, surface: str, grid, light: LightConfig, bins: int, bodies_lit: bool = True) -> WaterLight:
+def water_light(world: World, surface: str, grid, light: LightConfig, bins: int, bodies_lit: bool = True,
+                floor: HorizontalLight | None = None) -> WaterLight:
     """The light under ``surface`` (OCEAN or POOL) whose grid this frame is ``grid``: its floor map (``bins`` along
-    the longer side; the ocean's is one periodic tile at light.ocean_floor_depth, the pool's its floor) and, with
-    ``bodies_lit``, the light slices of the bodies on it, all shadowed by those bodies."""
+    the longer side; the ocean's is one periodic tile at light.ocean_floor_depth, the pool's its floor; ``floor``:
+    that map, already made for this grid) and, with ``bodies_lit``, the light slices of the bodies on it, all
+    shadowed by those bodies."""
     periodic = surface == OCEAN
     part = world.ocean if periodic else world.pool
     floor_z = -light.ocean_floor_depth if periodic else -world.pool.depth
@@ -206,8 +209,9 @@ def water_light(world: World, surface: str, grid, light: LightConfig, bins: int,
     shapes = [BodyShape(body.shape, tuple(map(float, body.position)), body.half_extent, BODY_ALBEDO[surface])
               for _, body in entries]
     geo = blockers(shapes)
-    receiver = ReceiverGrid.covering(part.geometry, periodic, bins)
-    floor = receiver_light(grid, periodic, receiver, floor_z, sun, geo, level)
+    if floor is None:
+        floor = receiver_light(grid, periodic, ReceiverGrid.covering(part.geometry, periodic, bins), floor_z, sun, geo,
+                               level)
     lit = tuple(BodyShape(b.kind, b.centre, b.half_extent, b.albedo,
                           body_light(grid, periodic, b, k, sun, geo, level) if bodies_lit else ())
                 for k, b in enumerate(shapes))
@@ -241,11 +245,7 @@ def scene_frame(world: World, light: LightConfig, ocean: OceanSnapshot, pool: Po
         for body_id, body in zip(water.body_ids, water.bodies):
             top = body.centre[2] + body.half_extent[2]
             if body.kind == "box" and body.light and body.light[-1].z == top:   # under water: its top face is lit
-                s = body.light[-1]
-                rows, cols = s.irradiance.shape
-                tops[body_id] = Caustics(ReceiverGrid(s.origin, s.resolution, (rows, cols)), s.z, s.irradiance,
-                                         sun_transmission(water.mean_level - s.z, flat_water_ray(
-                                             light.sun_direction()), light.absorption()))
+                tops[body_id] = water.caustics(light, body.light[-1])
     bodies = tuple(BodyView(body_id, body.name, surface, body.shape, tuple(float(s) for s in body.size),
                             tuple(float(p) for p in body.position), tops.get(body_id))
                    for body_id, surface, body in world.bodies())
