@@ -1,7 +1,8 @@
 """Light benchmarks. ``optics_caustics``: the caustic mesh of an n x n FFT-ocean tile into a periodic 2n x 2n map
 (water_sim.optics.caustics_from_grid, Fresnel on), against the per-vertex bilinear splat it replaced in plain numpy
 (np.add.at; 7-11% RMS off a dense ray trace where the mesh is within 2%). ``optics_shadows``: the same map with
-four bodies' shadows and the bodies' own light slices (water_sim.scene.water_light), against the map alone."""
+four bodies' shadows and the bodies' own light slices (water_sim.scene.water_light); the note gives it without the
+slices."""
 from __future__ import annotations
 
 import numpy as np
@@ -73,5 +74,6 @@ def _shadows(n: int, reps: int) -> BenchResult:
     fast = median_ms(lambda i: water_light(world, OCEAN, grid, light, 2 * n), reps)
     alone = median_ms(lambda i: water_light(world, OCEAN, grid, light, 2 * n, bodies_lit=False), reps)
     return BenchResult("optics_shadows", 4, fast, None, reps,
-                       f"[{2 * n}^2 floor map with 4 bodies' shadows and their light; the map alone {alone:.2f} ms]",
-                       extra={"map_alone_ms": round(alone, 3)})
+                       f"[{2 * n}^2 floor map with 4 bodies' shadows and their light; without their slices "
+                       f"{alone:.2f} ms]",
+                       extra={"without_slices_ms": round(alone, 3)})
