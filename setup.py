@@ -8,6 +8,8 @@ setup(
     name=package_name,
     version='0.1.0',
     packages=find_packages(exclude=['test', 'test.*']),
+    # The BEM radiation table (scripts/radiation_tables.py) read by water_sim.surfaces.radiation.
+    package_data={'water_sim.surfaces': ['data/radiation_coefficients.npz']},
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),

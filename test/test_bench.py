@@ -19,3 +19,12 @@ def test_ocean_bench_json_lines():
         assert r["median_ms"] > 0 and r["repeats"] == 2
     frame = next(r for r in rows if r["bench"] == "ocean_fft_frame")
     assert frame["n"] == 64 and frame["reference_median_ms"] > 0
+
+
+def test_bodies_bench_rows():
+    out = subprocess.run([sys.executable, "-m", "water_sim.bench", "bodies", "--json", "--repeats", "2"],
+                         check=True, capture_output=True, text=True, timeout=300).stdout
+    rows = {r["bench"]: r for r in (json.loads(line) for line in out.strip().splitlines())}
+    assert set(rows) == {"bodies_ocean", "bodies_pool"}
+    for r in rows.values():
+        assert r["n"] == 20 and r["median_ms"] > 0 and r["reference_median_ms"] > 0

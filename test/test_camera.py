@@ -278,6 +278,214 @@ def test_faces_away_from_the_sun_get_only_ambient():
     assert under == pytest.approx(albedo * float(transmittance(1.0, 1.0, N)) * cm.AMBIENT, rel=FLOAT32_REL)
 
 
+# --- rotated bodies and cylinders ------------------------------------------------------------------------------
+
+def rot_z(deg):
+    c, s = math.cos(math.radians(deg)), math.sin(math.radians(deg))
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def rot_y(deg):
+    c, s = math.cos(math.radians(deg)), math.sin(math.radians(deg))
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def random_rotation(rng):
+    q, r = np.linalg.qr(rng.normal(size=(3, 3)))
+    q = q * np.sign(np.diag(r))
+    return q if np.linalg.det(q) > 0 else -q
+
+
+def hit(body, o, d):
+    """(t, normal) of cm.ray_body_hit for the BodyShape ``body`` and the ray o + t d."""
+    t, nx, ny, nz = cm.ray_body_hit(np.array(cm.body_row(body)), *map(float, o), *map(float, d))
+    return t, np.array([nx, ny, nz])
+
+
+def inside(kind, half, rot, centre, p):
+    """Whether the world points p (n, 3) are inside the body (its own-frame inequalities, worked out here)."""
+    q = (np.atleast_2d(p) - centre) @ rot   # R^T (p - c), row vectors
+    if kind == "box":
+        return np.all(np.abs(q) <= half, axis=1)
+    return (np.abs(q[:, 0]) <= half[0]) & (q[:, 1] ** 2 + q[:, 2] ** 2 <= half[1] ** 2)
+
+
+def entry(kind, half, rot, centre, o, d, t_max=20.0, step=1e-3):
+    """The ray's first inside point, found by marching and bisection on ``inside`` (no intersection formulas)."""
+    ts = np.arange(0.0, t_max, step)
+    k = int(np.argmax(inside(kind, half, rot, centre, o + ts[:, None] * d)))
+    lo, hi = ts[k - 1], ts[k]
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if inside(kind, half, rot, centre, o + mid * d)[0] else (mid, hi)
+    return hi
+
+
+def face_normal(kind, half, rot, centre, p):
+    """The outward normal at a surface point p, from which bound it is on (box: the largest |q_k| / h_k; cylinder:
+    cap or round side), and the gap to the runner-up bound (small: an edge, the normal ambiguous)."""
+    q = rot.T @ (p - centre)
+    if kind == "box":
+        ratio = np.abs(q) / half
+        k = int(np.argmax(ratio))
+        n = np.zeros(3)
+        n[k] = math.copysign(1.0, q[k])
+        return rot @ n, ratio[k] - np.sort(ratio)[-2]
+    radial = math.hypot(q[1], q[2])
+    cap, side = abs(q[0]) / half[0], radial / half[1]
+    n = np.array([math.copysign(1.0, q[0]), 0.0, 0.0]) if cap > side else np.array([0.0, q[1], q[2]]) / radial
+    return rot @ n, abs(cap - side)
+
+
+def test_a_box_turned_90_degrees_about_z_is_the_upright_box_with_x_and_y_swapped():
+    rng = np.random.default_rng(1)
+    centre = np.array([1.0, -2.0, -5.0])
+    turned = BodyShape("box", tuple(centre), (1.0, 0.5, 0.3), rotation=rot_z(90.0))
+    swapped = BodyShape("box", tuple(centre), (0.5, 1.0, 0.3))
+    hits = 0
+    for _ in range(300):
+        o = centre + rng.uniform(-4.0, 4.0, 3)
+        d = centre + rng.uniform(-1.2, 1.2, 3) - o
+        d /= np.linalg.norm(d)
+        (t1, n1), (t2, n2) = hit(turned, o, d), hit(swapped, o, d)
+        if np.isfinite(t2):
+            hits += 1
+            assert t1 == pytest.approx(t2, abs=1e-12) and n1 == pytest.approx(n2, abs=1e-12)
+        else:
+            assert not np.isfinite(t1)
+    assert hits > 100
+
+
+def test_a_box_turned_45_degrees_is_hit_at_its_corner_and_on_its_face():
+    # a square box (half edge h) turned 45 deg about z: along x its vertical edge is sqrt(2) h from the centre; along
+    # the diagonal (1, 1, 0) / sqrt(2) its +x face is h away, with that diagonal as its normal
+    h, centre = 0.6, np.array([2.0, 3.0, -4.0])
+    box = BodyShape("box", tuple(centre), (h, h, 0.4), rotation=rot_z(45.0))
+    t, _ = hit(box, centre - (5.0, 0.0, 0.0), (1.0, 0.0, 0.0))
+    assert t == pytest.approx(5.0 - math.sqrt(2.0) * h, abs=1e-12)
+    diagonal = np.array([1.0, 1.0, 0.0]) / math.sqrt(2.0)
+    t, n = hit(box, centre + 5.0 * diagonal, -diagonal)
+    assert t == pytest.approx(5.0 - h, abs=1e-12) and n == pytest.approx(diagonal, abs=1e-12)
+    # the world bounding box: |R| h, (h + h) / sqrt(2) across
+    assert box.world_half_extent == pytest.approx((math.sqrt(2.0) * h, math.sqrt(2.0) * h, 0.4), abs=1e-12)
+
+
+def test_a_cylinders_round_side_and_cap_are_hit_where_the_circle_and_the_plane_are():
+    r, length, centre = 0.5, 2.0, np.array([1.0, 2.0, -6.0])
+    cyl = BodyShape("cylinder", tuple(centre), (0.5 * length, r, r))   # axis along x
+    # up through the round side at x = 0.3, y = 0.2 from the axis: z = -sqrt(r^2 - 0.2^2), normal (0, 0.2, z) / r
+    z = -math.sqrt(r * r - 0.2 ** 2)
+    t, n = hit(cyl, centre + (0.3, 0.2, -3.0), (0.0, 0.0, 1.0))
+    assert t == pytest.approx(3.0 + z, abs=1e-12) and n == pytest.approx((0.0, 0.2 / r, z / r), abs=1e-12)
+    # along the axis into the -x cap, off the axis by 0.3: the cap plane x = -L/2, normal -x
+    t, n = hit(cyl, centre + (-4.0, 0.0, 0.3), (1.0, 0.0, 0.0))
+    assert t == pytest.approx(4.0 - 0.5 * length, abs=1e-12) and n == pytest.approx((-1.0, 0.0, 0.0), abs=1e-12)
+    # a ray parallel to the axis but outside the radius misses; one from inside (the origin in the body) too
+    assert not np.isfinite(hit(cyl, centre + (-4.0, 0.0, 0.6), (1.0, 0.0, 0.0))[0])
+    assert not np.isfinite(hit(cyl, centre, (0.0, 0.0, 1.0))[0])
+    # stood up (the body's x turned onto world z, about y by -90 deg): hit on its top cap from above
+    standing = BodyShape("cylinder", tuple(centre), (0.5 * length, r, r), rotation=rot_y(-90.0))
+    t, n = hit(standing, centre + (0.2, -0.3, 5.0), (0.0, 0.0, -1.0))
+    assert t == pytest.approx(5.0 - 0.5 * length, abs=1e-12) and n == pytest.approx((0.0, 0.0, 1.0), abs=1e-12)
+    assert standing.world_half_extent == pytest.approx((r, r, 0.5 * length), abs=1e-12)
+    # a cylinder's half extent is (L/2, r, r)
+    with pytest.raises(ValueError, match="cylinder"):
+        BodyShape("cylinder", tuple(centre), (1.0, 0.5, 0.4))
+
+
+@pytest.mark.parametrize("kind, half", [("box", (0.9, 0.5, 0.3)), ("cylinder", (1.0, 0.4, 0.4))])
+def test_rotated_bodies_are_entered_where_marching_finds_them_inside(kind, half):
+    """Random rotations and rays through interior points (at least 0.2 of the smallest half extent deep, so a
+    1 mm march cannot step over them): the kernel's entry distance equals the marched and bisected one, and its
+    normal the face's the point is on (away from edges, where it is ambiguous)."""
+    rng = np.random.default_rng(7)
+    half = np.array(half)
+    checked = 0
+    for _ in range(40):
+        rot, centre = random_rotation(rng), rng.uniform(-3.0, 3.0, 3) + (0.0, 0.0, -6.0)
+        body = BodyShape(kind, tuple(centre), tuple(half), rotation=rot)
+        if kind == "box":
+            local = rng.uniform(-0.8, 0.8, 3) * half
+        else:
+            a, rad = rng.uniform(0.0, 2.0 * math.pi), 0.8 * half[1] * math.sqrt(rng.uniform())
+            local = np.array([rng.uniform(-0.8, 0.8) * half[0], rad * math.cos(a), rad * math.sin(a)])
+        d = rng.normal(size=3)
+        d /= np.linalg.norm(d)
+        o = centre + rot @ local - 6.0 * d
+        t, n = hit(body, o, d)
+        expected = entry(kind, half, rot, centre, o, d)
+        assert t == pytest.approx(expected, abs=1e-9)
+        normal, gap = face_normal(kind, half, rot, centre, o + expected * d)
+        if gap > 1e-6:
+            assert n == pytest.approx(normal, abs=1e-6)
+            checked += 1
+    assert checked > 30
+
+
+def test_the_camera_sees_a_turned_box_top_as_the_turned_square():
+    # looking straight down at a box turned 45 deg about z under a vertical sun: its top face (z = -4.5) covers
+    # the pixels whose ray meets that plane inside the turned square |x'|, |y'| <= 1 (worked out here), lit
+    # albedo T0 (1 + AMB); the others see the floor beyond it (the square is convex around the camera's axis)
+    big_t0 = float(transmittance(1.0, 1.0, N))
+    albedo = np.array((0.2, 0.9, 0.1))
+    box = BodyShape("box", (0.0, 0.0, -5.0), (1.0, 1.0, 0.5), tuple(albedo), rotation=rot_z(45.0))
+    cam = PinholeCamera((0.0, 0.0, -2.0), pitch=-90.0, fov=90.0, width=81, height=81)
+    lin = render(cam, view(floor=uniform_floor(-8.0), bodies=[box]), linear=True)
+    x, y = pixel_rays(cam)
+    d = np.stack([x, y, np.ones_like(x)], -1) @ cam.world_from_optical().T
+    t = (-4.5 + 2.0) / d[..., 2]
+    px, py = t * d[..., 0], t * d[..., 1]
+    c = math.cos(math.radians(45.0))
+    edge = np.maximum(np.abs(c * px + c * py), np.abs(-c * px + c * py))   # max(|x'|, |y'|) on the top plane
+    on_top, off = edge < 0.97, edge > 1.03
+    assert on_top.sum() > 300 and off.sum() > 300
+    assert lin[on_top] == pytest.approx(np.broadcast_to(albedo * big_t0 * (1.0 + cm.AMBIENT), lin[on_top].shape),
+                                        rel=FLOAT32_REL)
+    floor = np.array((0.76, 0.70, 0.50)) * big_t0 * (1.0 + cm.AMBIENT)
+    assert lin[off] == pytest.approx(np.broadcast_to(floor, lin[off].shape), rel=FLOAT32_REL)
+
+
+def test_a_tilted_top_face_gets_the_cosine_of_its_tilt():
+    # turned 30 deg about y, the top face's normal is (sin 30, 0, cos 30): under a vertical sun it receives
+    # E max(0, -t0.N) / |t0_z| = cos 30 deg of the direct light; the centre pixel looking down sees it
+    big_t0 = float(transmittance(1.0, 1.0, N))
+    albedo = np.array((0.7, 0.6, 0.5))
+    box = BodyShape("box", (0.0, 0.0, -5.0), (1.0, 1.0, 0.5), tuple(albedo), rotation=rot_y(30.0))
+    cam = PinholeCamera((0.0, 0.0, -2.0), pitch=-90.0, fov=20.0, width=21, height=21)
+    centre = render(cam, view(floor=uniform_floor(-8.0), bodies=[box]), linear=True)[10, 10]
+    assert centre == pytest.approx(albedo * big_t0 * (math.cos(math.radians(30.0)) + cm.AMBIENT), rel=FLOAT32_REL)
+
+
+def test_the_camera_sees_a_lying_cylinder_lit_by_the_cosine_of_its_side():
+    # a cylinder (r = 1, L = 4) along the direction 30 deg from x, seen from above under a vertical sun: each
+    # pixel's ray meets the circle (y', z') of the cross-section (solved here, in the frame turned by 30 deg) at
+    # normal (0, y', z') / r, lit albedo T0 (max(0, n_z) + AMB); pixels beyond its silhouette or caps see the floor
+    big_t0 = float(transmittance(1.0, 1.0, N))
+    albedo = np.array((0.9, 0.3, 0.6))
+    rot = rot_z(30.0)
+    cyl = BodyShape("cylinder", (0.0, 0.0, -5.0), (2.0, 1.0, 1.0), tuple(albedo), rotation=rot)
+    cam = PinholeCamera((0.0, 0.0, -2.0), pitch=-90.0, fov=100.0, width=101, height=101)
+    lin = render(cam, view(floor=uniform_floor(-8.0), bodies=[cyl]), linear=True)
+    x, y = pixel_rays(cam)
+    d = np.stack([x, y, np.ones_like(x)], -1) @ cam.world_from_optical().T
+    d /= np.linalg.norm(d, axis=-1, keepdims=True)
+    o = np.array([0.0, 0.0, 3.0])                   # the camera relative to the cylinder's centre
+    dl, ol = d @ rot, rot.T @ o                     # body frame
+    a = dl[..., 1] ** 2 + dl[..., 2] ** 2
+    b = ol[1] * dl[..., 1] + ol[2] * dl[..., 2]
+    disc = b * b - a * (ol[1] ** 2 + ol[2] ** 2 - 1.0)
+    t = (-b - np.sqrt(np.maximum(disc, 0.0))) / a
+    along = ol[0] + t * dl[..., 0]
+    side = (disc > 0.05) & (np.abs(along) < 1.95)   # on the round side, clear of its rim and its caps
+    off = (disc < -0.05) | ((disc > 0) & (np.abs(along) > 2.3))
+    assert side.sum() > 1000 and off.sum() > 1000
+    nz = (ol[2] + t * dl[..., 2])[side]             # n_z = z' / r (the body's z is the world's)
+    expected = albedo * big_t0 * (np.maximum(nz, 0.0)[:, None] + cm.AMBIENT)
+    assert lin[side] == pytest.approx(expected, rel=FLOAT32_REL)
+    floor = np.array((0.76, 0.70, 0.50)) * big_t0 * (1.0 + cm.AMBIENT)
+    assert lin[off] == pytest.approx(np.broadcast_to(floor, lin[off].shape), rel=FLOAT32_REL)
+
+
 def test_rgb8_output_and_tone_map():
     cam = PinholeCamera((0.0, 0.0, -2.0), pitch=-90.0, fov=40.0, width=33, height=17)
     v = view(floor=uniform_floor(-8.0, 1.0))
@@ -365,6 +573,11 @@ def test_wrong_array_shapes_are_refused():
 @pytest.mark.parametrize("kwargs, match", [
     (dict(kind="cone"), "kind"),
     (dict(kind="sphere", half_extent=(1.0, 1.0, 2.0)), "sphere"),
+    (dict(kind="cylinder", half_extent=(1.0, 1.0, 2.0)), "cylinder"),
+    (dict(rotation=((1.0, 0.0), (0.0, 1.0))), "3x3"),
+    (dict(rotation=np.diag([1.0, 1.0, 1.01])), "rotation matrix"),
+    (dict(rotation=np.diag([1.0, 1.0, -1.0])), "det"),
+    (dict(rotation=np.full((3, 3), np.nan)), "finite"),
     (dict(half_extent=(1.0, 0.0, 1.0)), "> 0"),
     (dict(centre=(0.0, math.nan, 0.0)), "finite"),
     (dict(albedo=(0.5, 0.5, -0.1)), r"\[0, 1\]"),

@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from water_sim.surfaces import reference
+from water_sim.surfaces.dispersion import angular_frequency
 from water_sim.surfaces.fft_ocean import FFTOcean
-from water_sim.surfaces.lattice import lattice_variances
+from water_sim.surfaces.lattice import lattice_gaussian_pairs, lattice_indices, lattice_phases, lattice_variances
 from water_sim.surfaces.sea_state import SeaState
 
 pytestmark = pytest.mark.unit
@@ -238,3 +239,77 @@ def test_height_map_equals_sample_at_cell_centres():
     assert np.abs(hm - s.z.reshape(hm.shape)).max() < 2e-5
     # Choppy waves: the height above a fixed point differs from the height of the node's own particle.
     assert np.abs(hm - ocean.grid(5.0).z).max() > 0.01
+
+
+# --- amplitudes (docs/references.md, section FFT ocean) ------------------------------------------------------------
+
+def test_rayleigh_amplitudes_are_tessendorfs_and_the_default():
+    sea = SeaState(spreading="cos2")
+    default = FFTOcean(sea, 64, 150.0, seed=5)
+    rayleigh = FFTOcean(sea, 64, 150.0, seed=5, amplitudes="rayleigh")
+    idx = lattice_indices(64)
+    xr, xi = lattice_gaussian_pairs(5, idx[None, :], idx[:, None])
+    h0 = (xr + 1j * xi) * np.sqrt(lattice_variances(sea, 64, 150.0)) / 2.0
+    h0[0, 0] = 0.0
+    assert np.array_equal(default.h0, h0) and np.array_equal(rayleigh.h0, h0)          # bit for bit
+    assert np.array_equal(default.grid(7.25).z, rayleigh.grid(7.25).z)
+    dk = 2 * math.pi / 150.0
+    k = np.hypot(*np.meshgrid(idx * dk, idx * dk))
+    assert np.array_equal(default.wave_omega, angular_frequency(k))                    # the exact dispersion
+
+
+def test_deterministic_amplitudes_are_exact_with_seeded_phases():
+    sea = SeaState(spreading="cos2")
+    ocean = FFTOcean(sea, 64, 150.0, seed=5, amplitudes="deterministic")
+    variance = lattice_variances(sea, 64, 150.0)
+    variance[0, 0] = 0.0
+    # Each lattice wave h0 e^{i(k.x - wt)} + c.c. has the amplitude 2 |h0| = sqrt(2 F dk^2): |h0|^2 = F dk^2 / 2.
+    assert np.allclose(np.abs(ocean.h0) ** 2, variance / 2, rtol=1e-14, atol=0.0)
+    idx = lattice_indices(64)
+    live = variance > 0
+    phase = np.angle(ocean.h0) % (2 * math.pi)
+    assert np.allclose(phase[live], lattice_phases(5, idx[None, :], idx[:, None])[live] % (2 * math.pi), atol=1e-12)
+    with pytest.raises(ValueError, match="amplitudes"):
+        FFTOcean(sea, 64, 150.0, amplitudes="gaussian")
+
+
+def test_deterministic_waves_have_distinct_frequencies_within_a_quarter_cell():
+    # The lattice puts e.g. (3, 4), (5, 0), (4, 3) and every -k on one |k|: one frequency, so those waves would
+    # interfere at a fixed point for ever. Each wave's frequency is that of a wavenumber within dk/4 of its own
+    # (deep water: w^2 = g k'), all different.
+    ocean = FFTOcean(SeaState(), 128, 256.0, seed=1, amplitudes="deterministic")
+    idx = lattice_indices(128)
+    dk = 2 * math.pi / 256.0
+    k = np.hypot(*np.meshgrid(idx, idx)) * dk
+    live = np.abs(ocean.h0) > 0
+    assert np.all(np.abs(ocean.wave_omega[live] ** 2 / 9.81 - k[live]) <= 0.25 * dk * (1 + 1e-9))
+    assert np.unique(ocean.wave_omega[live]).size == np.count_nonzero(live)
+    assert np.unique(k[live]).size < 0.2 * np.count_nonzero(live)      # what the lattice alone would give
+
+
+def test_deterministic_frame_matches_the_reference_with_each_waves_frequency():
+    # Two-sided spreading (cos2): the waves along k and -k carry equal energy and different frequencies, so the
+    # kernel's e^{-i delta t} rotation of each bin is exercised. Tolerances as in the rayleigh test above.
+    ocean = FFTOcean(SeaState(spreading="cos2"), 64, 150.0, choppiness=1.3, seed=5, amplitudes="deterministic")
+    for t in (0.0, 7.25, 1234.5):
+        grid = ocean.grid(t)
+        ref = reference.fft_ocean_frame(ocean.h0, 150.0, t, 1.3, wave_omega=ocean.wave_omega)
+        assert np.abs(grid.z - ref["h"]).max() < 1e-5 * ref["h"].std() * 10
+        assert np.abs(grid.x - ref["x"]).max() < 1e-4
+        assert np.abs(grid.jacobian - ref["jacobian"]).max() < 1e-5
+
+
+def test_deterministic_vertical_velocity_is_the_rate_of_the_height():
+    # Linear waves: the surface particle's vertical velocity is d(eta)/dt, each wave at its own frequency. At the
+    # sampling grid's nodes (every other N node) sample() has no interpolation error; the central difference of
+    # the float64 reference errs by (w dt)^2 / 6 ~ 1e-7: 1e-5 m/s is float32 rounding of ~1 m/s values.
+    ocean = FFTOcean(SeaState(spreading="cos2"), 64, 150.0, choppiness=0.0, seed=5, amplitudes="deterministic")
+    xs = ocean.geometry.cell_centres()[0][::2]
+    x, y = (a.ravel() for a in np.meshgrid(xs, xs))
+    t, dt = 50.0, 1e-3
+    s = ocean.sample(x, y, t)
+    up = reference.fft_ocean_point(ocean.h0, 150.0, x, y, t + dt, wave_omega=ocean.wave_omega)[0]
+    down = reference.fft_ocean_point(ocean.h0, 150.0, x, y, t - dt, wave_omega=ocean.wave_omega)[0]
+    assert np.abs(s.velocity[:, 2] - (up - down) / (2 * dt)).max() < 1e-5
+    assert np.abs(s.velocity[:, 2]).max() > 0.5
+

@@ -86,3 +86,69 @@ def test_draw_components_keeps_variance_and_is_seeded():
 def test_bad_patches_are_rejected(n, size):
     with pytest.raises(ValueError):
         lattice.check_patch(n, size)
+
+
+# --- the patch must hold the spectrum's peak (docs/references.md, section FFT ocean, table "Patch size") ----------
+
+def test_the_storm_on_the_default_patch_is_what_the_outside_check_found():
+    # Hs 8 m / Tp 13 s (jonswap_dnv) on 256 m: MHKiT 1.1.2 found a lattice Hs of 9.13 m on the same inputs. The
+    # peak wavelength g Tp^2 / (2 pi) = 264 m is longer than the patch: 0.97 peak wavelengths.
+    sea = SeaState(spectrum="jonswap_dnv", hs=8.0, tp=13.0)
+    assert lattice.peak_wavelength(sea) == pytest.approx(9.81 * 13.0 ** 2 / (2 * math.pi), rel=1e-12)
+    var = lattice.lattice_variances(sea, 256, 256.0)
+    assert 4 * math.sqrt(var.sum()) == pytest.approx(9.13, abs=0.01)     # MHKiT's figure, to its 2 decimals
+    assert not lattice.patch_holds_peak(sea, 256.0)
+    with pytest.raises(ValueError, match=r"256 m holds 0\.97 peak wavelengths .*lambda_p 264 m.*>= 528 m or a "
+                                         r"shorter tp"):
+        lattice.check_patch_holds_peak(sea, 256.0)
+
+
+def test_peak_band_hs_ratio_of_holding_and_coarse_patches():
+    # The default sea on the default patch (4.2 peak wavelengths): its lattice gives the band's Hs to 0.3%
+    # (measured); 1% bounds it. DNV JONSWAP Hs 2 / Tp 8 on 1600 m (16 peak wavelengths): 0.01%.
+    assert lattice.patch_peak_hs_ratio(SeaState(), 256.0) == pytest.approx(1.0, abs=0.01)
+    assert lattice.patch_peak_hs_ratio(SeaState(spectrum="jonswap_dnv", hs=2.0, tp=8.0), 1600.0) == pytest.approx(
+        1.0, abs=0.001)
+    # A narrow sea (gamma 5, cos-2s s = 100) on 3 peak wavelengths: one lattice wave under a peak narrower than
+    # dk overstates Hs by 9% (measured): refused although it holds more than 2 peak wavelengths.
+    narrow = SeaState(spectrum="jonswap_dnv", hs=4.0, tp=7.0, gamma=5.0, spreading_s=100.0)
+    assert lattice.patch_peak_hs_ratio(narrow, 230.0) > 1.05
+    with pytest.raises(ValueError, match="too few to resolve this peak: the patch's waves give an Hs 9% above"):
+        lattice.check_patch_holds_peak(narrow, 230.0)
+    # The suggested size is itself accepted.
+    with pytest.raises(ValueError) as refused:
+        lattice.check_patch_holds_peak(narrow, 230.0)
+    suggested = float(str(refused.value).split(">= ")[1].split(" m")[0])
+    lattice.check_patch_holds_peak(narrow, suggested)
+
+
+# --- amplitudes ----------------------------------------------------------------------------------------------------
+
+def test_deterministic_draw_has_exact_amplitudes_seeded_phases_and_jittered_frequencies():
+    sea = SeaState()
+    waves = lattice.draw_components(sea, 40, 128, 500.0, seed=3, amplitudes="deterministic")
+    default = lattice.draw_components(sea, 40, 128, 500.0, seed=3)      # the wave sums' draw: deterministic
+    assert np.array_equal(waves.omega, default.omega) and np.array_equal(waves.phase, default.phase)
+    total = lattice.lattice_variances(sea, 128, 500.0).sum()
+    assert np.sum(waves.amplitude ** 2 / 2) == pytest.approx(total, rel=1e-12)   # Hs kept for every seed
+    dk = 2 * math.pi / 500.0
+    m, n = np.round(waves.kx / dk).astype(int), np.round(waves.ky / dk).astype(int)
+    assert np.array_equal(waves.phase, lattice.lattice_phases(3, m, n))
+    # Each wave's frequency is that of a wavenumber within dk/4 of its own: w^2 = g k' with |k' - |k|| <= dk/4.
+    k_prime = waves.omega ** 2 / 9.81
+    assert np.all(np.abs(k_prime - waves.k) <= 0.25 * dk * (1 + 1e-9))
+    assert np.unique(waves.omega).size == len(waves)
+
+
+def test_rayleigh_draw_scales_by_the_lattice_gaussians():
+    sea = SeaState()
+    det = lattice.draw_components(sea, 40, 128, 500.0, seed=3, amplitudes="deterministic")
+    ray = lattice.draw_components(sea, 40, 128, 500.0, seed=3, amplitudes="rayleigh")
+    assert np.array_equal(det.kx, ray.kx) and np.array_equal(det.ky, ray.ky)   # the same waves are drawn
+    dk = 2 * math.pi / 500.0
+    xr, xi = lattice.lattice_gaussian_pairs(3, np.round(ray.kx / dk).astype(int), np.round(ray.ky / dk).astype(int))
+    assert np.allclose(ray.amplitude, det.amplitude * np.hypot(xr, xi) / math.sqrt(2), rtol=1e-14)
+    assert np.allclose(np.cos(ray.phase), xr / np.hypot(xr, xi), atol=1e-14)
+    assert np.allclose(ray.omega, np.sqrt(9.81 * ray.k), rtol=1e-14)            # exact dispersion
+    with pytest.raises(ValueError, match="amplitudes"):
+        lattice.draw_components(sea, 40, 128, 500.0, seed=3, amplitudes="uniform")

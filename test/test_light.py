@@ -19,6 +19,7 @@ from water_sim.optics.underwater import (
 from water_sim.scene import water_light
 from water_sim.surfaces.base import SurfaceGrid
 from water_sim.surfaces.ocean import OceanConfig
+from water_sim.surfaces.sea_state import SeaState
 from water_sim.world import POOL, PoolConfig, World
 
 pytestmark = pytest.mark.unit
@@ -105,7 +106,9 @@ def test_a_body_is_shaded_by_the_body_above_it_and_not_by_itself():
 
 @pytest.mark.parametrize("elevation", [90.0, 35.0])
 def test_the_floor_loses_light_by_beer_lambert_along_the_refracted_path(elevation):
-    world = World(OceanConfig(grid_size=16, patch_size=16.0),
+    # a 16 m patch holds a 5 m fetch-limited sea (the default sea's 61 m waves need >= 122 m)
+    short_sea = SeaState(wind_speed=5.0, fetch=5_000.0)
+    world = World(OceanConfig(grid_size=16, patch_size=16.0, sea_state=short_sea),
                   PoolConfig(size_x=4.0, size_y=3.0, resolution=0.1, depth=2.5))
     light = LightConfig(sun_elevation=elevation, absorption_scale=3.0)
     water = water_light(world, POOL, world.step_pool(0.0).grid, light, 64)
@@ -126,3 +129,91 @@ def test_light_settings_refuse_bad_values():
                 dict(ocean_floor_depth=0.0)):
         with pytest.raises(ValueError):
             LightConfig(**bad)
+
+
+def _rot(axis, deg):
+    """The rotation by ``deg`` about the world axis 0 (x), 1 (y) or 2 (z), worked out here."""
+    c, s = math.cos(math.radians(deg)), math.sin(math.radians(deg))
+    i, j = [k for k in range(3) if k != axis]
+    m = np.eye(3)
+    m[i, i], m[i, j], m[j, i], m[j, j] = c, -s, s, c
+    return m if axis != 1 else m.T   # about y: z -> x is the positive sense
+
+
+_C40, _S40 = math.cos(math.radians(40.0)), math.sin(math.radians(40.0))
+
+
+@pytest.mark.parametrize("kind, half, rot, heading, along, across, disk", [
+    # a 2 x 1 box turned 30 deg about z: the turned 2 x 1 rectangle
+    ("box", (1.0, 0.5, 0.2), _rot(2, 30.0), 30.0, 1.0, 0.5, False),
+    # tilted 40 deg about y: seen from above its (x', z') rectangle spans lx cos 40 + lz sin 40 along x, ly across
+    ("box", (1.0, 0.5, 0.2), _rot(1, 40.0), 0.0, _C40 + 0.2 * _S40, 0.5, False),
+    # a cylinder (r 0.4, L 1.6) lying along the direction 60 deg from x: an L x 2r rectangle
+    ("cylinder", (0.8, 0.4, 0.4), _rot(2, 60.0), 60.0, 0.8, 0.4, False),
+    # the same cylinder standing (its x turned onto z): a disk of radius r
+    ("cylinder", (0.8, 0.4, 0.4), _rot(1, -90.0), 0.0, 0.4, 0.4, True),
+])
+def test_the_shadow_of_a_rotated_body_under_a_vertical_sun_is_its_footprint(kind, half, rot, heading, along, across,
+                                                                            disk):
+    """A vertical sun casts the body's vertical projection (half sizes ``along`` the heading and ``across`` it, or
+    a disk, worked out here): bins clear of its edge by 1.5 bins are on the right side of it, and the shadowed
+    area (bins x bin^2) is the footprint's within a quarter of perimeter x bin. Counting bin centres inside a
+    convex shape errs by at most the bins its boundary cuts, ~perimeter x bin (0.12-0.3 m^2 here), but each cut
+    bin errs by a fraction in (-1, 1) of mean zero along a boundary that crosses the grid at an angle, so the sum
+    stays far below that (0.0-0.017 m^2 seen); a quarter of it still refuses an ignored tilt (2.0 instead of
+    1.79 m^2) and the edge test refuses a wrong heading bin by bin."""
+    light = LightConfig(sun_elevation=90.0)
+    centre, floor = np.array([8.0, 8.0, -1.5]), -4.0
+    body = BodyShape(kind, tuple(centre), half, rotation=rot)
+    receiver = ReceiverGrid((5.0, 5.0), 0.05, (120, 120))
+    lit = receiver_light(_flat(), False, receiver, floor, light.sun_direction(), blockers([body]), 0.0)
+    xs, ys = receiver.cell_centres()
+    gx, gy = np.meshgrid(xs - centre[0], ys - centre[1])
+    c, s = math.cos(math.radians(heading)), math.sin(math.radians(heading))
+    u, v = gx * c + gy * s, -gx * s + gy * c
+
+    def footprint(margin):   # inside the footprint shrunk (margin > 0) or grown (< 0) by margin
+        if disk:
+            return np.hypot(u, v) <= along - margin
+        return (np.abs(u) <= along - margin) & (np.abs(v) <= across - margin)
+
+    shadow = lit.irradiance < 0.5
+    bin_ = receiver.resolution
+    inner, outer = footprint(1.5 * bin_), ~footprint(-1.5 * bin_)
+    assert inner.sum() > 100 and outer.sum() > 5000
+    assert shadow[inner].all() and not shadow[outer].any()
+    if disk:
+        area, perimeter = math.pi * along ** 2, 2.0 * math.pi * along
+    else:
+        area, perimeter = 4.0 * along * across, 4.0 * (along + across)
+    assert shadow.sum() * bin_ ** 2 == pytest.approx(area, abs=0.25 * perimeter * bin_)
+
+
+def test_a_rotated_bodys_light_slices_cover_its_world_bounding_box():
+    # a 2 x 1 x 0.6 box turned 45 deg about z spans (1 + 0.5) / sqrt(2) each way in x and y (worked out here):
+    # its slices' rectangle covers that, from its bottom to its top (deep enough: all three below the water)
+    sun = LightConfig(sun_elevation=90.0).sun_direction()
+    box = BodyShape("box", (8.0, 8.0, -2.0), (1.0, 0.5, 0.3), rotation=_rot(2, 45.0))
+    slices = body_light(_flat(), False, box, 0, sun, blockers([box]), 0.0)
+    w = 1.5 / math.sqrt(2.0)
+    assert [s.z for s in slices] == pytest.approx([-2.3, -2.0, -1.7])
+    for s in slices:
+        rows, cols = s.irradiance.shape
+        assert s.origin == pytest.approx((8.0 - w, 8.0 - w))
+        assert cols * s.resolution >= 2.0 * w - 1e-12 and rows * s.resolution >= 2.0 * w - 1e-12
+        assert np.allclose(s.irradiance, 1.0, atol=1e-5)   # nothing above it shades it (not even itself)
+
+
+def test_light_slices_inside_a_rotated_body_are_dark():
+    # a thin plank (2 x 0.4 x 2) turned 45 deg about z, a small ball inside it 0.7 m along the plank's length
+    # (outside where the plank would be unturned: 0.49 m off its axis, beyond its 0.2 m half width): the ball's
+    # slices start inside the plank, whose faces the rays from there do not enter, so only the inside test in the
+    # plank's own frame darkens them
+    sun = LightConfig(sun_elevation=90.0).sun_direction()
+    centre = np.array([8.0, 8.0, -2.0])
+    plank = BodyShape("box", tuple(centre), (1.0, 0.2, 1.0), rotation=_rot(2, 45.0))
+    ball = BodyShape("sphere", tuple(centre + 0.7 * np.array([math.sqrt(0.5), math.sqrt(0.5), 0.0])), (0.1,) * 3)
+    slices = body_light(_flat(), False, ball, 1, sun, blockers([plank, ball]), 0.0)
+    assert len(slices) == 3 and all(np.all(s.irradiance == 0.0) for s in slices)
+    alone = body_light(_flat(), False, ball, 0, sun, blockers([ball]), 0.0)
+    assert all(np.allclose(s.irradiance, 1.0, atol=1e-5) for s in alone)

@@ -59,9 +59,11 @@ def test_rerun_mode_off_and_integer_doubles_from_the_command_line_and_a_params_f
     """YAML (also `-p name:=value`) reads `off` as false and `30` as an integer."""
     params = tmp_path / "params.yaml"
     params.write_text("/**:\n  ros__parameters:\n    rerun.mode: off\n    publish_rate: 20\n"
-                      "    ocean.grid_size: 32\n    ocean.patch_size: 64\n")
+                      "    ocean.grid_size: 32\n    ocean.patch_size: 64\n    ocean.wind_speed: 5\n"
+                      "    ocean.fetch: 10000\n")
+    # (a 64 m patch holds this U10 5 m/s, 10 km fetch sea: 8 m peak wavelength; the default's 61 m needs >= 122 m)
     for offset, args in ((2, ("-p", "rerun.mode:=off", "-p", "publish_rate:=20", "-p", "ocean.grid_size:=32",
-                              "-p", "ocean.patch_size:=64")),
+                              "-p", "ocean.patch_size:=64", "-p", "ocean.wind_speed:=5", "-p", "ocean.fetch:=10000")),
                          (3, ("--params-file", str(params)))):
         node, client = launch(offset, *args)
         heights = Latest()

@@ -31,6 +31,11 @@ def domain(offset: int) -> int:
     return DOMAIN_BASE + offset
 
 
+# A small, cheap ocean: 32^2 over 64 m, holding a fetch-limited sea with an 8 m peak wavelength (the default sea's
+# 61 m waves need a patch of >= 122 m: the node refuses a patch under 2 peak wavelengths).
+SMALL_OCEAN = ("-p", "ocean.grid_size:=32", "-p", "ocean.patch_size:=64.0", "-p", "ocean.wind_speed:=5.0",
+               "-p", "ocean.fetch:=10000.0")
+
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 BEST_EFFORT = QoSProfile(depth=5, reliability=ReliabilityPolicy.BEST_EFFORT)
 
@@ -157,7 +162,7 @@ def test_sea_state_follows_parameter_changes_and_bad_changes_are_refused(launch)
 
 
 def test_bad_requests_are_refused_and_the_node_keeps_publishing(launch):
-    node, client = launch(domain(4), "-p", "ocean.grid_size:=32", "-p", "ocean.patch_size:=64.0",
+    node, client = launch(domain(4), *SMALL_OCEAN,
                           "-p", "publish_rate:=10.0")
     heights = Latest()
     client.node.create_subscription(Image, "ocean/height", heights, 5)
@@ -191,7 +196,7 @@ def test_bad_requests_are_refused_and_the_node_keeps_publishing(launch):
 
 
 def test_pause_and_reset(launch):
-    node, client = launch(domain(5), "-p", "ocean.grid_size:=32", "-p", "ocean.patch_size:=64.0",
+    node, client = launch(domain(5), *SMALL_OCEAN,
                           "-p", "publish_rate:=20.0")
     heights = Latest()
     client.node.create_subscription(Image, "ocean/height", heights, 5)
@@ -255,7 +260,7 @@ def test_sea_state_files_load_with_params_file(launch, name, spectrum, hs):
 
 
 def test_pool_topics_disturbance_and_queries(launch):
-    node, client = launch(domain(8), "-p", "ocean.grid_size:=32", "-p", "ocean.patch_size:=64.0",
+    node, client = launch(domain(8), *SMALL_OCEAN,
                           "-p", "pool.enabled:=true", "-p", "pool.size_x:=4.0", "-p", "pool.size_y:=2.0",
                           "-p", "pool.resolution:=0.05", "-p", "pool.depth:=0.5", "-p", "pool.origin_x:=10.0",
                           "-p", "pool.origin_y:=-1.0", "-p", "publish_rate:=20.0")
@@ -292,7 +297,7 @@ def test_floating_bodies_spawn_float_and_are_removed(launch):
     from geometry_msgs.msg import PoseArray
 
     from water_sim_interfaces.srv import RemoveBody, SpawnBody
-    node, client = launch(domain(9), "-p", "ocean.grid_size:=32", "-p", "ocean.patch_size:=64.0",
+    node, client = launch(domain(9), *SMALL_OCEAN,
                           "-p", "pool.enabled:=true", "-p", "pool.size_x:=4.0", "-p", "pool.size_y:=4.0",
                           "-p", "pool.resolution:=0.05", "-p", "pool.depth:=0.5", "-p", "publish_rate:=20.0")
     poses = Latest()
@@ -306,29 +311,41 @@ def test_floating_bodies_spawn_float_and_are_removed(launch):
                               size=kw.get("size", [0.4, 0.4, 0.2]), density=kw.get("density", 500.0),
                               surface=kw.get("surface", "pool"))
         r.pose.position.x, r.pose.position.y, r.pose.position.z = kw.get("position", (2.0, 2.0, 0.0))
-        r.pose.orientation.w = 1.0
+        r.pose.orientation.x, r.pose.orientation.y, r.pose.orientation.z, r.pose.orientation.w = \
+            kw.get("orientation", (0.0, 0.0, 0.0, 1.0))
+        r.twist.angular.x, r.twist.angular.y, r.twist.angular.z = kw.get("spin", (0.0, 0.0, 0.0))
         return r
 
-    box = client.call(spawn, request())
+    yaw = math.radians(30.0)
+    box = client.call(spawn, request(orientation=(0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2))))
     assert box.success and box.id > 0, box.message
     buoy = client.call(spawn, request(shape="sphere", size=[0.5, 0.0, 0.0], surface="ocean",
                                       position=(0.0, 0.0, 0.0)))
     assert buoy.success and buoy.id != box.id, buoy.message
+    hull = client.call(spawn, request(shape="cylinder", size=[0.3, 2.0, 0.0], surface="ocean",
+                                      position=(5.0, 0.0, 0.0)))
+    assert hull.success, hull.message
     for bad in (dict(shape="cone"), dict(density=0.0), dict(size=[-1.0, 0.4, 0.2]), dict(surface="lake"),
-                dict(position=(30.0, 0.0, 0.0)), dict(position=(math.nan, 0.0, 0.0))):
+                dict(position=(30.0, 0.0, 0.0)), dict(position=(math.nan, 0.0, 0.0)),
+                dict(orientation=(0.0, 0.0, 0.0, 2.0)), dict(orientation=(0.0, 0.0, 0.0, 0.0)),
+                dict(spin=(100.0, 0.0, 0.0)), dict(spin=(math.inf, 0.0, 0.0))):
         answer = client.call(spawn, request(**bad))
         assert not answer.success and answer.message and answer.id == -1, bad
-    # Density 500 kg/m^3: Archimedes puts the box's centre at the still-water level once it has settled.
+    # Density 500 kg/m^3: Archimedes puts the box's centre at the still-water level once it has settled; it keeps
+    # the heading it was given (nothing turns a symmetric box in still water) and stays upright.
     client.spin_until(lambda: False, 4.0)
     last = poses.last
-    assert len(last.poses) == 2
+    assert len(last.poses) == 3
     assert abs(last.poses[0].position.z) < 0.02, last.poses[0].position.z   # within 10% of its height
-    assert np.isfinite(last.poses[1].position.z)
+    q = last.poses[0].orientation
+    assert math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y ** 2 + q.z ** 2)) == pytest.approx(yaw, abs=0.02)
+    assert math.hypot(q.x, q.y) < 0.02                                     # roll and pitch below ~2 deg
+    assert np.isfinite(last.poses[1].position.z) and np.isfinite(last.poses[2].position.z)
     assert not client.call(remove, RemoveBody.Request(id=999)).success
     assert client.call(remove, RemoveBody.Request(id=box.id)).success
     count = len(poses.messages)
     wait_for(client, node, poses, count + 2, timeout=30)
-    assert len(poses.last.poses) == 1
+    assert len(poses.last.poses) == 2
 
 
 def test_ripples_on_the_ocean_from_disturb(launch):
@@ -365,7 +382,7 @@ def test_pool_file_loads_with_params_file(launch):
 
 
 def test_sph_particles_topic_stamps_disturb_and_reset(launch):
-    node, client = launch(domain(0), "-p", "ocean.grid_size:=32", "-p", "ocean.patch_size:=64.0",
+    node, client = launch(domain(0), *SMALL_OCEAN,
                           "-p", "sph.enabled:=true", "-p", "sph.scene:=dam_break", "-p", "sph.solver:=wcsph",
                           "-p", "sph.particle_spacing:=0.025", "-p", "sph.origin_x:=5.0", "-p", "publish_rate:=20.0")
     clouds, stats = Latest(), Latest()

@@ -16,6 +16,7 @@ from water_sim.optics import (
     transmittance,
 )
 from water_sim.surfaces.ocean import OceanConfig, build_ocean
+from water_sim.surfaces.sea_state import SeaState
 
 pytestmark = pytest.mark.unit
 
@@ -95,7 +96,9 @@ def _sun(zenith_deg, azimuth_deg=30.0):
 
 @pytest.fixture(scope="module")
 def ocean_grid():
-    ocean = build_ocean(OceanConfig(grid_size=128, patch_size=64.0, choppiness=1.0, seed=2))
+    # a 64 m tile holds this 8 m fetch-limited sea (the default sea's 61 m waves need >= 122 m)
+    sea = SeaState(wind_speed=5.0, fetch=10_000.0)
+    ocean = build_ocean(OceanConfig(grid_size=128, patch_size=64.0, choppiness=1.0, seed=2, sea_state=sea))
     return ocean.geometry, ocean.grid(3.0)
 
 

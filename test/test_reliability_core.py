@@ -18,11 +18,16 @@ from water_sim.surfaces.base import MAX_COORDINATE
 from water_sim.surfaces.bodies import MAX_FOOTPRINT_COLUMNS, BodySystem
 from water_sim.surfaces.heightfield import HeightField
 from water_sim.surfaces.ocean import OceanConfig, build_ocean
+from water_sim.surfaces.sea_state import SeaState
 from water_sim.world import MAX_BODIES, MAX_CLOCK_JUMP, MAX_SPH_LAG, PoolConfig, RippleConfig, World
 
 pytestmark = pytest.mark.reliability
 
-OCEAN = OceanConfig(grid_size=32, patch_size=64.0)
+# Fetch-limited seas with 8 m and 5 m peak wavelengths: the default sea's 61 m waves need a patch of >= 122 m
+# (OceanConfig refuses a patch under 2 peak wavelengths).
+SHORT_SEA = SeaState(wind_speed=5.0, fetch=10_000.0)
+SHORTER_SEA = SeaState(wind_speed=5.0, fetch=5_000.0)
+OCEAN = OceanConfig(grid_size=32, patch_size=64.0, sea_state=SHORT_SEA)
 POOL = PoolConfig()   # the defaults a user gets: 10 m x 6 m, 5 cm cells, 1 m deep
 
 
@@ -61,7 +66,8 @@ def test_pool_ripples_and_bodies_advance_over_any_increasing_clock(start, increm
     field = HeightField(1.0, 1.0, 0.25, 1.0)
     pool_bodies = BodySystem(field)
     pool_bodies.spawn("box", (0.3, 0.3, 0.2), 500.0, (0.5, 0.5, 0.0))
-    ocean_bodies = BodySystem(build_ocean(OceanConfig(grid_size=16, patch_size=32.0)), time_step=0.05)
+    ocean_bodies = BodySystem(build_ocean(OceanConfig(grid_size=16, patch_size=32.0, sea_state=SHORT_SEA)),
+                              time_step=0.05)
     ocean_bodies.spawn("sphere", (0.5,), 500.0, (0.0, 0.0, 0.0))
     dt = field.time_step
     t = start
@@ -140,13 +146,14 @@ def test_a_body_with_an_extreme_aspect_ratio_is_refused_before_its_footprint_is_
 
 
 def test_the_columns_under_all_bodies_are_bounded():
-    """64 bodies of the largest footprint would make each body step sample ~1e6 points; the total is bounded."""
+    """MAX_BODIES bodies of a large footprint would make each body step sample millions of points; the total is
+    bounded (an 8 m x 0.8 m box needs ~10^4 columns: a handful fit)."""
     from water_sim.surfaces.bodies import MAX_TOTAL_FOOTPRINT_COLUMNS
     world = World(OceanConfig(grid_size=32, patch_size=1024.0))
     spawned = 0
     with pytest.raises(ValueError, match="footprint columns"):
         for k in range(MAX_BODIES):
-            world.spawn_body("ocean", "box", (100.0, 0.8, 0.5), 500.0, (0.0, 20.0 * k - 400.0, 0.0), (0, 0, 0), "",
+            world.spawn_body("ocean", "box", (8.0, 0.8, 0.5), 500.0, (0.0, 20.0 * k - 400.0, 0.0), (0, 0, 0), "",
                              0.0)
             spawned += 1
     columns = sum(world._ocean_bodies.footprint_columns(b) for b in world._ocean_bodies.bodies.values())
@@ -155,8 +162,8 @@ def test_the_columns_under_all_bodies_are_bounded():
 
 def test_the_world_holds_at_most_max_bodies():
     world = World(OCEAN, POOL)
-    for k in range(MAX_BODIES):
-        world.spawn_body("pool", "sphere", (0.1, 0, 0), 500.0, (0.5 + (k % 8), 0.5 + 0.6 * (k // 8), 0.0),
+    for k in range(MAX_BODIES):     # 16 x 16 spheres on the 10 x 6 m pool
+        world.spawn_body("pool", "sphere", (0.1, 0, 0), 500.0, (0.3 + 0.6 * (k % 16), 0.3 + 0.35 * (k // 16), 0.0),
                          (0, 0, 0), "", 0.0)
     with pytest.raises(ValueError, match="already"):
         world.spawn_body("ocean", "sphere", (0.1, 0, 0), 500.0, (0, 0, 0), (0, 0, 0), "", 0.0)
@@ -239,7 +246,7 @@ def test_memory_estimates_bound_what_is_allocated():
     """The budget's estimate is an upper bound of what building the parts allocates (tracemalloc counts numpy's
     buffers), so a configuration within limits.memory_mb does not exceed it through the parts. One-time loading
     (numba kernels from their cache, FFT wisdom) is the process's: done first, on a tiny world of each kind."""
-    tiny = World(OceanConfig(grid_size=16, patch_size=16.0), PoolConfig(size_x=1.0, size_y=1.0),
+    tiny = World(OceanConfig(grid_size=16, patch_size=16.0, sea_state=SHORTER_SEA), PoolConfig(size_x=1.0, size_y=1.0),
                  sph_config=SPHConfig(dimensions=3, particle_spacing=0.05, tank_length=0.5, tank_width=0.25,
                                       tank_height=0.3, column_width=0.15, column_height=0.15))
     tiny.step(1.0), tiny.step_pool(1.0), tiny.step_sph(1.0, max_wall_s=0.1)
@@ -337,12 +344,13 @@ def test_a_particle_fluid_that_cannot_keep_up_drops_its_lag():
 def test_depths_near_zero_are_refused_and_the_shallowest_allowed_is_finite(model):
     """ocean.depth 1e-300 .. 1e-3 m was accepted and made the FFT and Gerstner oceans NaN; the range now starts at
     1 cm (0 = deep water), where every spectrum's ocean is finite."""
-    from water_sim.surfaces.sea_state import SeaState
     for depth in (1e-300, 1e-10, 1e-3):
         with pytest.raises(ValueError, match="depth"):
             SeaState(depth=depth)
     for spectrum in ("phillips", "pierson_moskowitz", "jonswap", "jonswap_dnv"):
-        ocean = build_ocean(OceanConfig(model=model, grid_size=32, patch_size=64.0,
+        # Phillips' peak (a wavenumber spectrum: 78 m at any depth) needs a patch of >= 157 m; the frequency
+        # spectra's peaks at 1 cm depth are 2 m long.
+        ocean = build_ocean(OceanConfig(model=model, grid_size=32, patch_size=256.0 if spectrum == "phillips" else 64.0,
                                         sea_state=SeaState(depth=0.01, spectrum=spectrum)))
         grid = ocean.grid(3.0)
         sample = ocean.sample(np.array([1.0, -5.0]), np.array([2.0, 7.0]), 3.0)

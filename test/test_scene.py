@@ -228,7 +228,7 @@ def test_node_logs_the_scene_and_refuses_runtime_rerun_changes(tmp_path):
     from water_sim_interfaces.srv import Disturb, SpawnBody
     path = tmp_path / "node.rrd"
     node = NodeProcess(94, "--params-file", str(CONFIG), "-p", "rerun.mode:=save", "-p", f"rerun.path:={path}",
-                       "-p", "ocean.grid_size:=64", "-p", "ocean.patch_size:=128.0",
+                       "-p", "ocean.grid_size:=64",   # on the file's 256 m patch (128 m holds 1.4 of its 90 m waves)
                        log_path=tmp_path / "node.log")
     client = Client(94)
     try:
@@ -298,3 +298,91 @@ def test_cli_connect_refuses_without_a_viewer():
                           f"rerun+http://127.0.0.1:{free_port()}/proxy"], capture_output=True, text=True,
                          timeout=300, cwd=REPO)
     assert run.returncode == 2 and "no Rerun viewer listening" in run.stderr, run.stderr
+
+
+@pytest.mark.unit
+def test_the_logger_shows_rotated_boxes_and_cylinders_with_their_tops_caustics(tmp_path):
+    """A box turned 30 deg about z and a standing cylinder, each with the caustics of its top slice (over its world
+    bounding box), and a lying cylinder: logged with their shapes and rotations; the caustics meshes, put back
+    into the world by the logged pose, lie on the top faces (within the face, 2 mm above it) and cover them up to
+    the half-bin border (areas worked out here)."""
+    import dataclasses
+    import math
+
+    from water_sim.optics.camera import BodyShape
+    from water_sim.scene import BodyView, Caustics
+    from water_sim.viz.rerun_scene import RerunScene
+
+    path = tmp_path / "bodies.rrd"
+    scene, _ = RerunScene.open(save=path)
+    half_turn = math.radians(15.0)
+    yaw = (0.0, 0.0, math.sin(half_turn), math.cos(half_turn))           # 30 deg about z
+    c30, s30 = math.cos(2 * half_turn), math.sin(2 * half_turn)
+    yaw_m = np.array([[c30, -s30, 0.0], [s30, c30, 0.0], [0.0, 0.0, 1.0]])
+    stand = (0.0, -math.sqrt(0.5), 0.0, math.sqrt(0.5))                  # -90 deg about y: the body's x up
+    stand_m = np.array([[0.0, 0.0, -1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]])
+
+    def top_caustics(shape, centre, half, rot, res=0.05):
+        w = BodyShape(shape, centre, half, rotation=rot).world_half_extent
+        shape_ = (math.ceil(2 * w[1] / res), math.ceil(2 * w[0] / res))
+        receiver = ReceiverGrid((centre[0] - w[0], centre[1] - w[1]), res, shape_)
+        return Caustics(receiver, centre[2] + w[2], np.full(shape_, 1.5, np.float32))
+
+    crate_c, drum_c, post_c = (1.0, 2.0, -1.25), (3.0, 1.0, -1.0), (-2.0, 0.5, -1.5)
+    views = [
+        BodyView(1, "crate", "pool", "box", (2.0, 1.0, 0.5), crate_c,
+                 top_caustics("box", crate_c, (1.0, 0.5, 0.25), yaw_m), yaw),
+        BodyView(2, "drum", "ocean", "cylinder", (0.4, 1.6), drum_c, None, yaw),
+        BodyView(3, "post", "pool", "cylinder", (0.5, 1.0), post_c,
+                 top_caustics("cylinder", post_c, (0.5, 0.5, 0.5), stand_m), stand),
+    ]
+    for t in (0.0, 0.1):
+        scene.rec.set_time("sim_time", duration=t)
+        for v in views:
+            scene._body(v)
+    # a third box, whose caustics go at t = 0.2 (it surfaced): its caustics entity is cleared then
+    block = dataclasses.replace(views[0], body_id=4, name="block")
+    for t, caustics in ((0.0, block.caustics), (0.2, None)):
+        scene.rec.set_time("sim_time", duration=t)
+        scene._body(dataclasses.replace(block, caustics=caustics))
+    scene.close()
+    rec = read_recording(path)
+    cleared = rec["/world/bodies/block/caustics"]
+    assert cleared["times"] == pytest.approx([0.0, 0.2]) and "Clear:is_recursive" in cleared["last"]
+    drum = rec["/world/bodies/drum"]
+    assert drum["static"]["Cylinders3D:lengths"] == pytest.approx([1.6])
+    assert drum["static"]["Cylinders3D:radii"] == pytest.approx([0.4])
+    # Rerun's cylinder axis is z: turned by 90 deg about y onto the body's x
+    turn = drum["static"]["Cylinders3D:rotation_axis_angles"][0]
+    assert turn["axis"] == pytest.approx([0.0, 1.0, 0.0]) and turn["angle"] == pytest.approx(math.pi / 2)
+    assert rec["/world/bodies/crate"]["static"]["Boxes3D:half_sizes"] == [pytest.approx([1.0, 0.5, 0.25])]
+    for v in views:
+        entry = rec[f"/world/bodies/{v.name}"]
+        assert entry["times"] == [0.0, 0.1]
+        assert entry["last"]["Transform3D:quaternion"][0] == pytest.approx(v.orientation, abs=1e-7)
+        assert entry["last"]["Transform3D:translation"][0] == pytest.approx(v.position, abs=1e-6)
+    for v, rot, top, inside, area in (
+            (views[0], yaw_m, crate_c[2] + 0.25,
+             lambda q: (np.abs(q[:, 0]) <= 1.0 + 1e-6) & (np.abs(q[:, 1]) <= 0.5 + 1e-6), 2.0),
+            (views[2], stand_m, post_c[2] + 0.5, lambda q: np.hypot(q[:, 1], q[:, 2]) <= 0.5 + 1e-6, math.pi / 4)):
+        mesh = rec[f"/world/bodies/{v.name}/caustics"]["last"]
+        local = np.asarray(mesh["Mesh3D:vertex_positions"], np.float64)
+        tri = np.asarray(mesh["Mesh3D:triangle_indices"])
+        assert len(mesh["Mesh3D:vertex_colors"]) == len(local) == v.caustics.irradiance.size
+        world = local @ rot.T + v.position
+        used = np.unique(tri)
+        assert world[used, 2] == pytest.approx(top + 0.002, abs=1e-5)   # 2 mm over the (horizontal) top face
+        assert inside(local[used]).all()
+        # the receiver's bin centres, in its row-major order
+        xs, ys = v.caustics.receiver.cell_centres()
+        gx, gy = np.meshgrid(xs, ys)
+        assert world[:, 0] == pytest.approx(gx.ravel(), abs=1e-5) and world[:, 1] == pytest.approx(gy.ravel(),
+                                                                                                     abs=1e-5)
+        # the triangles cover the face but for a border of half a bin (the outermost bin centres) to 1.5 bins (the
+        # triangles with a corner off the face dropped) along its perimeter
+        a, b, c = world[tri[:, 0], :2], world[tri[:, 1], :2], world[tri[:, 2], :2]
+        u, w = b - a, c - a
+        covered = 0.5 * np.abs(u[:, 0] * w[:, 1] - u[:, 1] * w[:, 0]).sum()
+        res = v.caustics.receiver.resolution
+        perimeter = 6.0 if v.shape == "box" else math.pi
+        assert area - 1.5 * perimeter * res < covered <= area

@@ -5,11 +5,15 @@ import numpy as np
 import pytest
 
 from water_sim.surfaces.ocean import OceanConfig
+from water_sim.surfaces.sea_state import SeaState
 from water_sim.world import POOL_SAMPLE_WINDOW, PoolConfig, World
 
 pytestmark = pytest.mark.unit
 
-SMALL_OCEAN = OceanConfig(grid_size=32, patch_size=64.0)
+# A fetch-limited sea with a 8 m peak wavelength: the default sea's 61 m waves need a patch of >= 122 m
+# (OceanConfig refuses a patch under 2 peak wavelengths).
+SHORT_SEA = SeaState(wind_speed=5.0, fetch=10_000.0)
+SMALL_OCEAN = OceanConfig(grid_size=32, patch_size=64.0, sea_state=SHORT_SEA)
 SMALL_POOL = PoolConfig(size_x=4.0, size_y=2.0, resolution=0.05, depth=0.5, damping=0.0, origin=(10.0, -1.0))
 
 
@@ -98,7 +102,7 @@ def test_invalid_configurations_leave_the_running_world_untouched():
 def test_restart_sph_starts_the_particle_scene_again_from_its_initial_state():
     from water_sim.particles.scenes import SPHConfig
     cfg = SPHConfig(solver="pbf", particle_spacing=0.025)
-    world = World(OceanConfig(grid_size=16, patch_size=32.0), sph_config=cfg)
+    world = World(OceanConfig(grid_size=16, patch_size=32.0, sea_state=SHORT_SEA), sph_config=cfg)
     first = world.step_sph(100.0)
     assert first.t == 100.0   # the scene starts at the clock time of its first step
     moved = world.step_sph(100.5)
@@ -108,4 +112,4 @@ def test_restart_sph_starts_the_particle_scene_again_from_its_initial_state():
     assert again.t == 200.0
     np.testing.assert_array_equal(again.positions, first.positions)
     with pytest.raises(ValueError, match="no particle fluid"):
-        World(OceanConfig(grid_size=16, patch_size=32.0)).restart_sph()
+        World(OceanConfig(grid_size=16, patch_size=32.0, sea_state=SHORT_SEA)).restart_sph()

@@ -12,19 +12,22 @@ from water_sim.world import POOL_SAMPLE_WINDOW, PoolConfig, RippleConfig, World
 
 pytestmark = pytest.mark.unit
 
-OCEAN = OceanConfig(grid_size=16, patch_size=32.0)
+# A fetch-limited sea with a 8 m peak wavelength: the default sea's 61 m waves need a patch of >= 122 m
+# (OceanConfig refuses a patch under 2 peak wavelengths).
+SHORT_SEA = SeaState(wind_speed=5.0, fetch=10_000.0)
+OCEAN = OceanConfig(grid_size=16, patch_size=32.0, sea_state=SHORT_SEA)
 POOL = PoolConfig(size_x=2.0, size_y=1.0, resolution=0.05)
 
 
 def test_a_change_whose_last_part_fails_changes_nothing():
-    """The set {wind 20, sph on with a 1000 m x 1000 m tank} is refused by the particle fluid's neighbour grid (the
+    """The set {wind 8, sph on with a 1000 m x 1000 m tank} is refused by the particle fluid's neighbour grid (the
     last part built); the ocean, pool and their state stay exactly as they were."""
     world = World(OCEAN, POOL)
     world.step_pool(0.0)
     world.disturb("pool", 1.0, 0.5, 0.2, 0.05)
     world.step_pool(0.2)
     ocean, pool, heights = world.ocean, world.pool, world.pool.height.copy()
-    windy = OceanConfig(grid_size=16, patch_size=32.0, sea_state=SeaState(wind_speed=20.0))
+    windy = OceanConfig(grid_size=16, patch_size=32.0, sea_state=SHORT_SEA.with_changes(wind_speed=8.0))
     huge_tank = SPHConfig(tank_length=1000.0, tank_height=1000.0)   # a valid config, but too large to build
     with pytest.raises(ValueError, match="neighbour grid"):
         world.reconfigure(ocean=windy, pool=PoolConfig(size_x=3.0), sph=huge_tank)
@@ -38,7 +41,8 @@ def test_unchanged_parts_keep_their_state_and_changed_ones_start_at_rest():
     world.step_pool(0.0)
     world.disturb("pool", 1.0, 0.5, 0.2, 0.05)
     pool = world.pool
-    world.reconfigure(ocean=OceanConfig(grid_size=32, patch_size=32.0), ripples=RippleConfig(extent=16.0))
+    world.reconfigure(ocean=OceanConfig(grid_size=32, patch_size=32.0, sea_state=SHORT_SEA),
+                      ripples=RippleConfig(extent=16.0))
     assert world.pool is pool and world.pool.height.max() > 0.04     # kept, with its bump
     assert world.step(1.0).height_map.shape == (32, 32) and world.ripples is not None
     world.reconfigure(pool=PoolConfig(size_x=3.0, size_y=1.0, resolution=0.05))
@@ -103,7 +107,7 @@ def test_queries_against_reconfigure_reset_disturb_and_spawn_in_two_threads():
                 if k % 5 == 0:
                     world.reset()
                 elif k % 2:
-                    world.reconfigure(pool=None, ocean=OceanConfig(grid_size=32, patch_size=32.0))
+                    world.reconfigure(pool=None, ocean=OceanConfig(grid_size=32, patch_size=32.0, sea_state=SHORT_SEA))
                 else:
                     world.reconfigure(pool=POOL, ocean=OCEAN)
                 for action in (lambda: world.disturb("pool", 1.0, 0.5, 0.2, 0.01),

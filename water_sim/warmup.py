@@ -62,7 +62,9 @@ def _points(geometry, n: int):
 
 
 def warm_ocean(model: str, grid_size: int) -> None:
-    ocean = build_ocean(OceanConfig(model=model, grid_size=grid_size, patch_size=2.0 * grid_size))
+    # 2 m cells, but never under the default patch: the default sea's 61 m peak needs >= 122 m (the kernels do not
+    # depend on the patch size)
+    ocean = build_ocean(OceanConfig(model=model, grid_size=grid_size, patch_size=max(2.0 * grid_size, 256.0)))
     grid = ocean.grid(0.5)
     ocean.height_map(0.5)
     for n in (16, PARALLEL_FROM_POINTS):
@@ -83,7 +85,7 @@ def warm_world() -> list:
         geometry = world.ocean.geometry if surface == OCEAN else world.pool.geometry
         for x, y in _points(geometry, 16):
             world.sample(surface, x, y, None, now=frame.t)   # a zero stamp: the current state
-    big = World(OceanConfig(grid_size=16, patch_size=16.0),
+    big = World(OceanConfig(grid_size=16),
                 PoolConfig(size_x=102.4, size_y=0.1 * math.ceil(PARALLEL_FROM_CELLS / 1024), resolution=0.1))
     big.step_pool(0.0)
     big.step_pool(0.05)

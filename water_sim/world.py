@@ -20,6 +20,7 @@ from water_sim.particles.scenes import SPHConfig
 from water_sim.scene_clock import TIME_RESOLUTION, SceneClock
 from water_sim.surfaces.base import PatchGeometry, SurfaceGrid, SurfaceSample, validate_points, validate_time
 from water_sim.surfaces.bodies import BodySystem, RigidBody
+from water_sim.surfaces.body_shapes import SHAPES
 from water_sim.surfaces.heightfield import HeightField
 from water_sim.surfaces.ocean import OceanConfig, build_ocean
 from water_sim.surfaces.procedural import ProceduralSurface
@@ -29,7 +30,7 @@ OCEAN = "ocean"
 POOL = "pool"
 SPH = "sph"
 POOL_BOUNDARIES = ("reflect", "absorb")
-OCEAN_BODY_STEP = 0.05
+OCEAN_BODY_STEP = 0.01
 """s: step of the bodies floating on the ocean."""
 MAX_CLOCK_JUMP = 5.0
 """s: a clock step forward larger than this (or than three tick periods, at low publish rates) between two ticks
@@ -39,7 +40,7 @@ MAX_SPH_LAG = 1.0
 """s: when the particle fluid lags the clock by more than this it drops the lag (carries on at the clock's time)."""
 SPH_SLICE_S = 0.02
 """s: the particle fluid steps in slices of this much wall time, releasing its lock between them."""
-MAX_BODIES = 64
+MAX_BODIES = 256
 """Floating bodies in the whole world: each costs a surface sample per step (a hostile client cannot add more)."""
 POOL_SAMPLE_WINDOW = 0.1
 """s: the pool and the ripples are simulated, only their current state exists; an explicit query stamp must lie
@@ -449,12 +450,13 @@ class World:
     # --- floating bodies ------------------------------------------------------------------------------
 
     def spawn_body(self, surface: str, shape: str, size, density: float, position, velocity, name: str,
-                   now: float) -> int:
+                   now: float, orientation=(0.0, 0.0, 0.0, 1.0), angular_velocity=(0.0, 0.0, 0.0)) -> int:
         """A floating body on ``surface`` ("pool": two-way coupled; "ocean": floats on the procedural surface);
-        returns its id. ``size``: sphere (radius, -, -), box full edge lengths. Raises ValueError with the reason."""
+        returns its id. ``size``: sphere (radius, -, -), box full edge lengths, cylinder (radius, length, -);
+        ``orientation`` a unit quaternion (x, y, z, w). Raises ValueError with the reason."""
         size = [float(v) for v in size]
-        if shape == "sphere":
-            size = size[:1]
+        if shape in SHAPES:
+            size = size[:SHAPES[shape].size_count]
         with self._lock:
             if len(self._body_surface) >= MAX_BODIES:
                 raise ValueError(f"there are already {MAX_BODIES} bodies (the most the world takes); remove some")
@@ -463,7 +465,8 @@ class World:
                     if self._parts.pool_bodies is None:
                         raise ValueError(f"there is no pool (pool.enabled); known surfaces: "
                                          f"{', '.join(self.surfaces)}")
-                    local = self._parts.pool_bodies.spawn(shape, size, density, position, velocity, name)
+                    local = self._parts.pool_bodies.spawn(shape, size, density, position, velocity, name,
+                                                          orientation, angular_velocity)
             elif surface == OCEAN:
                 now = validate_time(now)
                 with self._step_lock:
@@ -473,7 +476,8 @@ class World:
                         # bodies sub-step themselves where their heave period needs it.
                         bodies = BodySystem(self._ocean_surface_for_bodies(self._parts), time_step=OCEAN_BODY_STEP,
                                             surface_time_origin=now)
-                    local = bodies.spawn(shape, size, density, position, velocity, name)
+                    local = bodies.spawn(shape, size, density, position, velocity, name, orientation,
+                                         angular_velocity)
                     if self._ocean_bodies is None:   # only once the first body is accepted
                         self._ocean_bodies, self._ocean_bodies_origin = bodies, now
             else:
@@ -508,7 +512,9 @@ class World:
                 if body is not None:
                     out.append((body_id, surface, replace(body, size=body.size.copy(),
                                                           position=body.position.copy(),
-                                                          velocity=body.velocity.copy())))
+                                                          velocity=body.velocity.copy(),
+                                                          orientation=body.orientation.copy(),
+                                                          angular_velocity=body.angular_velocity.copy())))
             return out
 
     # --- queries and interaction ----------------------------------------------------------------------

@@ -30,7 +30,9 @@ SLICE_BINS = 64
 
 def build_scene(with_bodies: bool = True, t: float = 3.0) -> cm.UnderwaterView:
     """The benchmark's view: surface, caustic floor and (optionally) four bodies lit by caustic slices."""
-    ocean = build_ocean(OceanConfig(sea_state=SeaState(wind_speed=7.0), grid_size=SURFACE_SIZE, patch_size=PATCH,
+    # U10 7 m/s over 20 km of fetch: a 16 m peak wavelength, 3.9 of them across the 64 m patch (it must hold >= 2)
+    sea = SeaState(wind_speed=7.0, fetch=20_000.0)
+    ocean = build_ocean(OceanConfig(sea_state=sea, grid_size=SURFACE_SIZE, patch_size=PATCH,
                                     choppiness=1.0))
     grid = ocean.grid(t)
     geo = ocean.geometry

@@ -32,6 +32,9 @@ Image model (linear radiance, arbitrary units; constants below):
   Looking straight up under flat water the window is a disk of angular radius asin(1/n).
 - Tone map: rgb8 = 255 clip(EXPOSURE L, 0, 1)^(1/GAMMA) (a table, TONE_LUT).
 
+Bodies: spheres, boxes and cylinders (axis along the body's x), each with its rotation (body -> world); rays are
+intersected in the body's frame (``ray_body_hit``), the face's normal is turned back into the world for its light.
+
 Not modelled: shadows other than those in the light maps (no shadow rays), inter-reflection, scattering of the
 sun's beam into the view ray beyond the constant veiling light, refraction of the view ray at the surface (the
 sky is not imaged, only its radiance), bodies seen from inside (a camera inside a body does not see it).
@@ -74,7 +77,14 @@ first guess's error (the wave height); outside the window the hit only decides T
 slopes at grazing rays may not converge: those rays are outside the window almost always."""
 MAX_BODIES = 256
 MAX_SLICES = 64               # per body
-SHAPE_KINDS = ("sphere", "box")
+SHAPE_KINDS = ("sphere", "box", "cylinder")
+"""Body kinds; a kind's code in the kernels is its index here (as water_sim.surfaces.body_shapes numbers them)."""
+IDENTITY = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+ROTATION_TOLERANCE = 1e-6
+"""A body's rotation must be orthonormal to this (max |R^T R - I|) with det R = +1."""
+# a body's row in the kernels' tables (body_row): kind, centre, half extents (body axes), rotation (body -> world,
+# row-major), half extents of its world axis-aligned bounding box
+GEO_KIND, GEO_CENTRE, GEO_HALF, GEO_ROT, GEO_AABB, GEO_SIZE = 0, 1, 4, 7, 16, 19
 
 
 def _finite_tuple(value, n: int, name: str) -> tuple[float, ...]:
@@ -199,14 +209,18 @@ class HorizontalLight:
 
 @dataclass(frozen=True)
 class BodyShape:
-    """A sphere (half_extent all = radius) or an axis-aligned box seen by the camera, with its albedo (linear RGB,
-    [0, 1]) and its light: HorizontalLight slices at strictly increasing z over its footprint (bilinear in x, y
-    within a slice, linear in z between the two around a point, clamped to the nearest outside; none: 1.0)."""
+    """A body seen by the camera: ``kind`` in SHAPE_KINDS, its centre, ``half_extent`` along its own axes (a box's
+    half edges, a sphere's (r, r, r), a cylinder's (L/2, r, r): its axis is the body's x), its ``rotation`` (3x3,
+    body -> world, orthonormal; identity: upright and axis-aligned; a sphere's changes nothing), its albedo
+    (linear RGB, [0, 1]) and its light: HorizontalLight slices at strictly increasing z over its footprint
+    (bilinear in x, y within a slice, linear in z between the two around a point, clamped to the nearest outside;
+    none: 1.0)."""
     kind: str
     centre: tuple[float, float, float]
     half_extent: tuple[float, float, float]
     albedo: tuple[float, float, float] = (0.8, 0.45, 0.2)
     light: tuple[HorizontalLight, ...] = ()
+    rotation: tuple[tuple[float, float, float], ...] = IDENTITY
 
     def __post_init__(self):
         if self.kind not in SHAPE_KINDS:
@@ -217,6 +231,8 @@ class BodyShape:
             raise ValueError(f"body half_extent must be > 0, got {half}")
         if self.kind == "sphere" and not half[0] == half[1] == half[2]:
             raise ValueError(f"a sphere's half_extent must be (r, r, r), got {half}")
+        if self.kind == "cylinder" and not half[1] == half[2]:
+            raise ValueError(f"a cylinder's half_extent must be (L/2, r, r), got {half}")
         albedo = _finite_tuple(self.albedo, 3, "body albedo")
         if not all(0.0 <= a <= 1.0 for a in albedo):
             raise ValueError(f"body albedo must lie in [0, 1], got {albedo}")
@@ -225,7 +241,45 @@ class BodyShape:
             raise ValueError(f"body light must be at most {MAX_SLICES} HorizontalLight slices")
         if any(b.z <= a.z for a, b in zip(light, light[1:])):
             raise ValueError(f"body light slices must have strictly increasing z, got {[s.z for s in light]}")
-        _set(self, centre=centre, half_extent=half, albedo=albedo, light=light)
+        _set(self, centre=centre, half_extent=half, albedo=albedo, light=light, rotation=_rotation(self.rotation))
+
+    @property
+    def world_half_extent(self) -> tuple[float, float, float]:
+        """Half extents of the body's axis-aligned bounding box in the world (= half_extent when upright)."""
+        return world_half_extent(self.kind, self.half_extent, self.rotation)
+
+
+def _rotation(value) -> tuple[tuple[float, float, float], ...]:
+    try:
+        m = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"body rotation must be a 3x3 matrix, got {value!r}") from None
+    if m.shape != (3, 3) or not np.isfinite(m).all():
+        raise ValueError(f"body rotation must be a finite 3x3 matrix, got {value!r}")
+    error = float(np.abs(m.T @ m - np.eye(3)).max())
+    if error > ROTATION_TOLERANCE or np.linalg.det(m) < 0.0:
+        raise ValueError(f"body rotation must be a rotation matrix (orthonormal, det +1), got |R^T R - I| = "
+                         f"{error:.1e}, det {np.linalg.det(m):.3f}")
+    return tuple(tuple(float(c) for c in row) for row in m)
+
+
+def world_half_extent(kind: str, half, rotation) -> tuple[float, float, float]:
+    """Half extents of the world axis-aligned bounding box of a body (kind, half extents along its axes, rotation
+    body -> world): a box's |R| h, a cylinder's (axis R e_x) L/2 |a_i| + r sqrt(1 - a_i^2), a sphere's r."""
+    if kind == "sphere":
+        return tuple(float(h) for h in half)
+    r = np.asarray(rotation, dtype=np.float64)
+    if kind == "cylinder":
+        axis = np.abs(r[:, 0])
+        return tuple(float(v) for v in half[0] * axis + half[1] * np.sqrt(np.maximum(0.0, 1.0 - axis * axis)))
+    return tuple(float(v) for v in np.abs(r) @ np.asarray(half, dtype=np.float64))
+
+
+def body_row(body: BodyShape) -> tuple[float, ...]:
+    """The body's GEO_SIZE numbers in the kernels' tables: kind code, centre, half extents (body axes), rotation
+    (row-major), world bounding-box half extents."""
+    return (float(SHAPE_KINDS.index(body.kind)), *body.centre, *body.half_extent,
+            *(c for row in body.rotation for c in row), *body.world_half_extent)
 
 
 def _sun_direction(value) -> tuple[float, float, float]:
@@ -322,9 +376,9 @@ class UnderwaterView:
         for k, b in enumerate(bodies):
             body_slices[k] = (start, len(b.light))
             start += len(b.light)
-        body_geo = np.zeros((max(len(bodies), 1), 10), np.float64)   # kind, centre, half extent, albedo
+        body_geo = np.zeros((max(len(bodies), 1), GEO_SIZE + 3), np.float64)   # body_row, albedo
         for k, b in enumerate(bodies):
-            body_geo[k] = (SHAPE_KINDS.index(b.kind), *b.centre, *b.half_extent, *b.albedo)
+            body_geo[k] = (*body_row(b), *b.albedo)
         vec = np.array([  # the kernel's scene constants (see _render_kernel)
             *sun, tx, ty, tz, 1.0 - 0.5 * (rs + rp), *a, *self.veiling_light_of(a), *albedo,
             *(np.array(SKY) * SKY_BRIGHTNESS), mean_level, self.floor.z, n_water, *s_origin, s_res,
@@ -422,11 +476,13 @@ def _body_light(flat, meta, start, count, x, y, z):
 
 @nb.njit(inline="always", **JIT)
 def ray_body_hit(geo, ox, oy, oz, dx, dy, dz):
-    """Nearest entry distance (inf when missed or the origin is inside) and outward unit normal."""
-    cx, cy, cz = geo[1], geo[2], geo[3]
-    if geo[0] == 0.0:   # sphere
+    """Nearest entry distance (inf when missed or the origin is inside) and outward unit normal (world) of the ray
+    o + t d with a body (a ``body_row``). The box and the cylinder are intersected in the body's frame, o' = R^T
+    (o - c), d' = R^T d (slabs; the quadratic of the round side and the caps' slab), the normal returned is R n'
+    (exact for an upright body: R = I adds and multiplies only zeros and ones)."""
+    px, py, pz = ox - geo[1], oy - geo[2], oz - geo[3]
+    if geo[0] == 0.0:   # sphere (no rotation needed)
         r = geo[4]
-        px, py, pz = ox - cx, oy - cy, oz - cz
         b = px * dx + py * dy + pz * dz
         c = px * px + py * py + pz * pz - r * r
         disc = b * b - c
@@ -436,30 +492,78 @@ def ray_body_hit(geo, ox, oy, oz, dx, dy, dz):
         if t <= 0.0:
             return np.inf, 0.0, 0.0, 0.0
         return t, (px + t * dx) / r, (py + t * dy) / r, (pz + t * dz) / r
+    # into the body's frame: R^T (o - c) and R^T d, R[i, j] = geo[7 + 3 i + j]
+    lx = geo[7] * px + geo[10] * py + geo[13] * pz
+    ly = geo[8] * px + geo[11] * py + geo[14] * pz
+    lz = geo[9] * px + geo[12] * py + geo[15] * pz
+    ex = geo[7] * dx + geo[10] * dy + geo[13] * dz
+    ey = geo[8] * dx + geo[11] * dy + geo[14] * dz
+    ez = geo[9] * dx + geo[12] * dy + geo[15] * dz
     t_near = -np.inf
     t_far = np.inf
-    axis = 0
     sign = 0.0
-    for k in range(3):   # slab test (Kay & Kajiya 1986)
-        o = (ox, oy, oz)[k] - geo[1 + k]
-        d = (dx, dy, dz)[k]
-        h = geo[4 + k]
-        if d == 0.0:
-            if abs(o) > h:
-                return np.inf, 0.0, 0.0, 0.0
-            continue
-        t1 = (-h - o) / d
-        t2 = (h - o) / d
+    if geo[0] == 1.0:   # box: slab test (Kay & Kajiya 1986)
+        axis = 0
+        for k in range(3):
+            o = (lx, ly, lz)[k]
+            d = (ex, ey, ez)[k]
+            h = geo[4 + k]
+            if d == 0.0:
+                if abs(o) > h:
+                    return np.inf, 0.0, 0.0, 0.0
+                continue
+            t1 = (-h - o) / d
+            t2 = (h - o) / d
+            if t1 > t2:
+                t1, t2 = t2, t1
+            if t1 > t_near:
+                t_near = t1
+                axis = k
+                sign = -1.0 if d > 0.0 else 1.0
+            t_far = min(t_far, t2)
+        if t_near > t_far or t_near <= 0.0:
+            return np.inf, 0.0, 0.0, 0.0
+        return t_near, sign * geo[7 + axis], sign * geo[10 + axis], sign * geo[13 + axis]   # sign R e_axis
+    # cylinder, axis x: half length geo[4], radius geo[5]; round side (y' + t e_y)^2 + (z' + t e_z)^2 = r^2
+    r = geo[5]
+    a = ey * ey + ez * ez
+    c = ly * ly + lz * lz - r * r
+    if a == 0.0:   # along the axis
+        if c > 0.0:
+            return np.inf, 0.0, 0.0, 0.0
+    else:
+        b = ly * ey + lz * ez
+        disc = b * b - a * c
+        if disc < 0.0:
+            return np.inf, 0.0, 0.0, 0.0
+        s = math.sqrt(disc)
+        t_near = (-b - s) / a
+        t_far = (-b + s) / a
+    cap = False
+    h = geo[4]
+    if ex == 0.0:
+        if abs(lx) > h:
+            return np.inf, 0.0, 0.0, 0.0
+    else:
+        t1 = (-h - lx) / ex
+        t2 = (h - lx) / ex
         if t1 > t2:
             t1, t2 = t2, t1
         if t1 > t_near:
             t_near = t1
-            axis = k
-            sign = -1.0 if d > 0.0 else 1.0
+            cap = True
+            sign = -1.0 if ex > 0.0 else 1.0
         t_far = min(t_far, t2)
     if t_near > t_far or t_near <= 0.0:
         return np.inf, 0.0, 0.0, 0.0
-    return t_near, sign if axis == 0 else 0.0, sign if axis == 1 else 0.0, sign if axis == 2 else 0.0
+    if cap:
+        return t_near, sign * geo[7], sign * geo[10], sign * geo[13]
+    qy = ly + t_near * ey
+    qz = lz + t_near * ez
+    inv = 1.0 / math.sqrt(qy * qy + qz * qz)
+    qy *= inv
+    qz *= inv
+    return (t_near, geo[8] * qy + geo[9] * qz, geo[11] * qy + geo[12] * qz, geo[14] * qy + geo[15] * qz)
 
 
 @nb.njit(**JIT)
@@ -597,11 +701,11 @@ def _render_row(v, rot, cam, intr, sz, snx, sny, snz, flat, meta, body_geo, body
             light = _body_light(flat, meta, body_slices[body, 0], body_slices[body, 1], px, py, pz)
             direct = light * max(-(t0x * nx + t0y * ny + t0z * nz), 0.0) * inv_t0z
             depth = max(mean_level - pz, 0.0)
-            e = transmit0 * body_geo[body, 7]
+            e = transmit0 * body_geo[body, GEO_SIZE]
             l0 = e * (direct * math.exp(-a0 * depth * inv_t0z) + ambient * math.exp(-a0 * depth))
-            e = transmit0 * body_geo[body, 8]
+            e = transmit0 * body_geo[body, GEO_SIZE + 1]
             l1 = e * (direct * math.exp(-a1 * depth * inv_t0z) + ambient * math.exp(-a1 * depth))
-            e = transmit0 * body_geo[body, 9]
+            e = transmit0 * body_geo[body, GEO_SIZE + 2]
             l2 = e * (direct * math.exp(-a2 * depth * inv_t0z) + ambient * math.exp(-a2 * depth))
         if attenuate:   # Beer-Lambert along the view ray plus backscatter toward the veiling light
             e = math.exp(-a0 * t_hit)
@@ -641,10 +745,14 @@ def _render_kernel(rot, cam, intr, rows_order, sz, snx, sny, snz, flat, meta, bo
     # bounding spheres of the bodies from the camera: o - c and |o - c|^2 - R^2 (the per-pixel test is one dot)
     cull = np.empty((n_bodies, 4))
     for b in range(n_bodies):
-        r2 = 0.0
         for k in range(3):
             cull[b, k] = cam[k] - body_geo[b, 1 + k]
-            r2 += body_geo[b, 4 + k] ** 2 if body_geo[b, 0] != 0.0 else body_geo[b, 4] ** 2 / 3.0
+        # bounding radius^2: sphere r^2, box |h|^2, cylinder (L/2)^2 + r^2 (rotation-invariant)
+        r2 = body_geo[b, 4] ** 2
+        if body_geo[b, 0] != 0.0:
+            r2 += body_geo[b, 5] ** 2
+        if body_geo[b, 0] == 1.0:
+            r2 += body_geo[b, 6] ** 2
         cull[b, 3] = cull[b, 0] ** 2 + cull[b, 1] ** 2 + cull[b, 2] ** 2 - r2 * (1.0 + 1e-9)
     for r in nb.prange(height):
         _render_row(rows_order[r], rot, cam, intr, sz, snx, sny, snz, flat, meta, body_geo, body_slices, n_bodies,

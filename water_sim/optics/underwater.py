@@ -22,7 +22,7 @@ import numpy as np
 
 from water_sim.config.schema import check_settings, setting
 from water_sim.constants import WATER_REFRACTIVE_INDEX
-from water_sim.optics.camera import BodyShape, HorizontalLight, ray_body_hit
+from water_sim.optics.camera import GEO_SIZE, BodyShape, HorizontalLight, body_row, ray_body_hit
 from water_sim.optics.caustics import ReceiverGrid, caustics_from_grid, flat_water_ray
 from water_sim.optics.fresnel import transmittance
 
@@ -84,46 +84,56 @@ def flat_transmittance(sun_direction, n_water: float = WATER_REFRACTIVE_INDEX) -
 
 
 def blockers(bodies) -> np.ndarray:
-    """(n, 7) float64 rows [kind (0 sphere, 1 box), centre x y z, half extents x y z] of BodyShapes."""
-    out = np.zeros((len(bodies), 7))
+    """(n, GEO_SIZE) float64 rows of BodyShapes (``camera.body_row``: kind, centre, half extents along the body's
+    axes, rotation, world bounding-box half extents)."""
+    out = np.zeros((len(bodies), GEO_SIZE))
     for k, b in enumerate(bodies):
-        out[k] = (0.0 if b.kind == "sphere" else 1.0, *b.centre, *b.half_extent)
+        out[k] = body_row(b)
     return out
 
 
 @nb.njit(inline="always", **JIT)
 def _blocked(body, px, py, pz, dx, dy, dz, t_max):
     """Does the ray p + s d, 0 < s < t_max, pass through the body (a ``blockers`` row), or start inside it? The
-    intersection is the camera's (``ray_body_hit``)."""
+    intersection is the camera's (``ray_body_hit``), the inside test is made in the body's frame."""
     t, _, _, _ = ray_body_hit(body, px, py, pz, dx, dy, dz)
     if t < t_max:
         return True
     ox, oy, oz = px - body[1], py - body[2], pz - body[3]
     if body[0] == 0.0:
         return ox * ox + oy * oy + oz * oz <= body[4] * body[4]
-    return abs(ox) <= body[4] and abs(oy) <= body[5] and abs(oz) <= body[6]
+    lx = body[7] * ox + body[10] * oy + body[13] * oz    # R^T (p - c)
+    ly = body[8] * ox + body[11] * oy + body[14] * oz
+    lz = body[9] * ox + body[12] * oy + body[15] * oz
+    if body[0] == 1.0:
+        return abs(lx) <= body[4] and abs(ly) <= body[5] and abs(lz) <= body[6]
+    return abs(lx) <= body[4] and ly * ly + lz * lz <= body[5] * body[5]
 
 
 @nb.njit(**JIT)
 def _visibility(x0, y0, res, z, level, dx, dy, dz, geo, skip, out):
     """0 in the bins whose centre's ray (up along d to ``level``) passes through a body; each body is tested only
-    over the bins its shadow can reach (its bounding sphere swept along the ray)."""
+    over the bins its shadow can reach (its world bounding box swept back along the ray to z)."""
     rows, cols = out.shape
     t_max = (level - z) / dz
     for k in range(geo.shape[0]):
         if k == skip:
             continue
-        radius = math.sqrt(geo[k, 4] ** 2 + geo[k, 5] ** 2 + geo[k, 6] ** 2)
-        # the ray from the floor point p reaches the body's centre height after s = (cz - z) / dz: p = c - s d
-        s = (geo[k, 3] - z) / dz
-        if s + radius / dz < 0.0 or s - radius / dz > t_max:
+        wx, wy, wz = geo[k, 16], geo[k, 17], geo[k, 18]
+        # the ray from the floor point p is within the box's z range for s in [s0, s1]; there p = q - s d with q
+        # in the box
+        s0 = max((geo[k, 3] - wz - z) / dz, 0.0)
+        s1 = min((geo[k, 3] + wz - z) / dz, t_max)
+        if s1 < s0:
             continue
-        cx, cy = geo[k, 1] - s * dx, geo[k, 2] - s * dy
-        reach = radius * (1.0 + math.sqrt(dx * dx + dy * dy) / dz) + res
-        j0 = max(0, int(math.floor((cx - reach - x0) / res)))
-        j1 = min(cols, int(math.ceil((cx + reach - x0) / res)) + 1)
-        i0 = max(0, int(math.floor((cy - reach - y0) / res)))
-        i1 = min(rows, int(math.ceil((cy + reach - y0) / res)) + 1)
+        x_lo = geo[k, 1] - wx - max(s0 * dx, s1 * dx) - res
+        x_hi = geo[k, 1] + wx - min(s0 * dx, s1 * dx) + res
+        y_lo = geo[k, 2] - wy - max(s0 * dy, s1 * dy) - res
+        y_hi = geo[k, 2] + wy - min(s0 * dy, s1 * dy) + res
+        j0 = max(0, int(math.floor((x_lo - x0) / res)))
+        j1 = min(cols, int(math.ceil((x_hi - x0) / res)) + 1)
+        i0 = max(0, int(math.floor((y_lo - y0) / res)))
+        i1 = min(rows, int(math.ceil((y_hi - y0) / res)) + 1)
         body = geo[k]
         for i in range(i0, i1):
             py = y0 + (i + 0.5) * res
@@ -157,9 +167,9 @@ def receiver_light(grid, periodic: bool, receiver: ReceiverGrid, z: float, sun, 
 
 def body_light(grid, periodic: bool, body: BodyShape, index: int, sun, geo: np.ndarray, level: float,
                n_water: float = WATER_REFRACTIVE_INDEX) -> tuple[HorizontalLight, ...]:
-    """BODY_SLICES lights over the body's footprint from its bottom to the top of its submerged part (none when
-    it is not under the water), each shadowed by the other bodies."""
-    (cx, cy, cz), (hx, hy, hz) = body.centre, body.half_extent
+    """BODY_SLICES lights over the body's footprint (its world bounding box, the body rotated) from its bottom to
+    the top of its submerged part (none when it is not under the water), each shadowed by the other bodies."""
+    (cx, cy, cz), (hx, hy, hz) = body.centre, body.world_half_extent
     res = 2.0 * max(hx, hy) / BODY_SLICE_BINS
     shape = (max(2, math.ceil(2.0 * hy / res)), max(2, math.ceil(2.0 * hx / res)))
     receiver = ReceiverGrid((cx - hx, cy - hy), res, shape)

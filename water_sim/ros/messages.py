@@ -96,16 +96,17 @@ def float64_array(values) -> array.array:
     return out
 
 
-def body_poses(positions, hdr: Header) -> PoseArray:
-    """geometry_msgs/PoseArray of the floating bodies, ascending body id (bodies stay upright: identity
-    orientation)."""
-    poses = []
-    for x, y, z in positions:
+def body_poses(poses, hdr: Header) -> PoseArray:
+    """geometry_msgs/PoseArray of the floating bodies, ascending body id: (position, quaternion (x, y, z, w))
+    each, the centre of mass and the body -> world rotation."""
+    out = []
+    for (x, y, z), (qx, qy, qz, qw) in poses:
         pose = Pose()
         pose.position.x, pose.position.y, pose.position.z = float(x), float(y), float(z)
-        pose.orientation.w = 1.0
-        poses.append(pose)
-    return PoseArray(header=hdr, poses=poses)
+        pose.orientation.x, pose.orientation.y = float(qx), float(qy)
+        pose.orientation.z, pose.orientation.w = float(qz), float(qw)
+        out.append(pose)
+    return PoseArray(header=hdr, poses=out)
 
 
 PARTICLE_FIELDS = ("x", "y", "z", "vx", "vy", "vz", "density", "pressure")

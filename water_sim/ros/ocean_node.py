@@ -340,7 +340,7 @@ class OceanNode(Node):
             self._caustics_pubs[surface][0].publish(image)
         self._latest = frame
         self._bodies_pub.publish(messages.body_poses(
-            [body.position for _, _, body in self._world.bodies()], frame.height.header))
+            [(body.position, body.orientation) for _, _, body in self._world.bodies()], frame.height.header))
         self._publish_particles(now, period)
         publish_ms = frame.convert_ms + 1e3 * (time.perf_counter() - start)
         self._run_script(now)
@@ -560,8 +560,11 @@ class OceanNode(Node):
     def _on_spawn_body(self, request, response):
         position = (request.pose.position.x, request.pose.position.y, request.pose.position.z)
         velocity = (request.twist.linear.x, request.twist.linear.y, request.twist.linear.z)
+        q = request.pose.orientation
+        spin = (request.twist.angular.x, request.twist.angular.y, request.twist.angular.z)
         response.id = self._world.spawn_body(request.surface or "pool", request.shape, request.size,
-                                             request.density, position, velocity, request.name, self._now())
+                                             request.density, position, velocity, request.name, self._now(),
+                                             (q.x, q.y, q.z, q.w), spin)
         response.success = True
         response.message = f"body {response.id} ({request.shape}) on the {request.surface or 'pool'}"
         self._invalidate()

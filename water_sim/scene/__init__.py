@@ -10,6 +10,7 @@ topics and the services show the same water.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -35,6 +36,12 @@ CAUSTICS_BINS = 256
 """Bins along the longer side of the viewer's floor maps."""
 BODY_ALBEDO = {OCEAN: (0.78, 0.35, 0.16), POOL: (0.88, 0.70, 0.24)}
 """Linear RGB of the bodies as the camera sees them (the viewer's colours)."""
+TOP_FACE_TILT = 5.0
+"""deg: a submerged box's (a cylinder's cap's) upper face tilted less than this from the horizontal is lit by the
+body's top light slice (the viewer's caustics on it; the slice is at its bounding box's top, which a face tilted
+by a degrees lies below by at most its half width times sin a: 5 cm for a 1.2 m block at 5 deg, where caustics
+change over metres of depth)."""
+_TOP_FACE_COS = math.cos(math.radians(TOP_FACE_TILT))
 
 
 @dataclass(frozen=True)
@@ -120,7 +127,8 @@ class SceneScript:
         if event.kind == "spawn_body":
             a = event.args
             body_id = world.spawn_body(a["surface"], a["shape"], a["size"], a["density"], a["position"],
-                                       a.get("velocity", (0.0, 0.0, 0.0)), a["name"], now)
+                                       a.get("velocity", (0.0, 0.0, 0.0)), a["name"], now,
+                                       orientation=a.get("orientation", (0.0, 0.0, 0.0, 1.0)))
             return f"body {body_id} '{a['name']}' on the {a['surface']}"
         if event.kind == "disturb":
             a = event.args
@@ -169,14 +177,15 @@ class CameraFrame:
 
 @dataclass(frozen=True)
 class BodyView:
-    """A floating body as the viewer shows it."""
+    """A floating body as the viewer shows it: its shape and size (body_shapes), centre and orientation."""
     body_id: int
     name: str
     surface: str
     shape: str
-    size: tuple[float, ...]     # sphere (radius,), box full edges
+    size: tuple[float, ...]     # sphere (radius,), box full edges, cylinder (radius, length along its x)
     position: tuple[float, float, float]
-    caustics: Caustics | None   # on its top face, when it is under the water
+    caustics: Caustics | None   # on its top face, when it is under the water (world coordinates)
+    orientation: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)   # unit quaternion x, y, z, w
 
 
 @dataclass(frozen=True)
@@ -206,16 +215,24 @@ def water_light(world: World, surface: str, grid, light: LightConfig, bins: int,
     level = 0.0   # both waters rest at z = 0 (REP-103 z up)
     sun = light.sun_direction()
     entries = [(body_id, body) for body_id, s, body in world.bodies() if s == surface]
-    shapes = [BodyShape(body.shape, tuple(map(float, body.position)), body.half_extent, BODY_ALBEDO[surface])
-              for _, body in entries]
+    shapes = [BodyShape(body.shape, tuple(map(float, body.position)), body.half_extent, BODY_ALBEDO[surface],
+                        rotation=body.rotation) for _, body in entries]
     geo = blockers(shapes)
     if floor is None:
         floor = receiver_light(grid, periodic, ReceiverGrid.covering(part.geometry, periodic, bins), floor_z, sun, geo,
                                level)
-    lit = tuple(BodyShape(b.kind, b.centre, b.half_extent, b.albedo,
-                          body_light(grid, periodic, b, k, sun, geo, level) if bodies_lit else ())
+    lit = tuple(dataclasses.replace(b, light=body_light(grid, periodic, b, k, sun, geo, level) if bodies_lit else ())
                 for k, b in enumerate(shapes))
     return WaterLight(surface, periodic, level, floor, lit, tuple(i for i, _ in entries))
+
+
+def has_top_face(body: BodyShape) -> bool:
+    """Whether the body has a flat top within TOP_FACE_TILT of the horizontal: a box with one of its axes (about)
+    vertical, a cylinder standing on a cap."""
+    rot = body.rotation
+    if body.kind == "box":
+        return max(abs(c) for c in rot[2]) >= _TOP_FACE_COS
+    return body.kind == "cylinder" and abs(rot[2][0]) >= _TOP_FACE_COS
 
 
 def pinhole(config: CameraConfig) -> PinholeCamera:
@@ -243,11 +260,12 @@ def scene_frame(world: World, light: LightConfig, ocean: OceanSnapshot, pool: Po
     tops = {}
     for water in waters.values():
         for body_id, body in zip(water.body_ids, water.bodies):
-            top = body.centre[2] + body.half_extent[2]
-            if body.kind == "box" and body.light and body.light[-1].z == top:   # under water: its top face is lit
+            top = body.centre[2] + body.world_half_extent[2]
+            if has_top_face(body) and body.light and body.light[-1].z == top:   # under water: its top face is lit
                 tops[body_id] = water.caustics(light, body.light[-1])
     bodies = tuple(BodyView(body_id, body.name, surface, body.shape, tuple(float(s) for s in body.size),
-                            tuple(float(p) for p in body.position), tops.get(body_id))
+                            tuple(float(p) for p in body.position), tops.get(body_id),
+                            tuple(float(q) for q in body.orientation))
                    for body_id, surface, body in world.bodies())
     timings["optics"] = 1e3 * (time.perf_counter() - start)
     camera_frame = None

@@ -1,109 +1,177 @@
-"""Floating rigid bodies (spheres and axis-aligned boxes) on a water surface, two-way coupled with a HeightField.
+"""Floating rigid bodies in six degrees of freedom on a water surface, two-way coupled with a HeightField pool.
 
-Per step and body (Mueller-Fischer, GDC 2008, "object coupling"; docs/references.md, section Floating bodies):
-- the water height above every footprint column (cell centres of the surface's grid; a HeightField's own columns,
-  any other WaterSurface through ``sample``), and the body's submerged height per column: box
-  clamp(water - bottom, 0, lz) weighted by the cell's covered area fraction, sphere the part of the vertical chord
-  through the column centre below the water;
-- submerged volume V = sum(h dx^2), buoyancy rho g V up (Archimedes), gravity, and drag on the velocity relative
-  to the water: quadratic 0.5 rho Cd A |u_rel| u_rel per axis on the submerged frontal area (Cd = 1, the order of a
-  bluff body's drag coefficient at high Reynolds number) plus a linear heave damping 2 zeta sqrt(k m),
-  k = rho g A_waterplane (the columns the surface crosses), zeta = 0.1: a stand-in for wave-radiation damping,
-  which for floating boxes and spheres is of the order of 10% of critical; on a non-interactive surface it is
-  the only energy loss, on a HeightField the radiated waves add to it;
-- symplectic Euler with the surface's step (drag implicit, so it is stable for any drag); bodies whose hydrostatic
-  frequency omega = sqrt(k / m) is too fast for the step are sub-stepped against the same water sample;
-- two-way coupling (HeightField only): the change since the previous step of the body's volume per column below
-  the pool's mean level is passed to ``HeightField.apply_volume_change``, which lowers those columns and raises the
-  ring around them (volume conserved). Measuring it against the mean level, not the live surface (as Wallace's
-  WebGL Water does with its sphere), keeps the coupling from feeding on itself: the columns under a resting body
-  refill and the body then sees the true water level.
+The loads on a body, each step (docs/references.md, section Floating bodies, for the sources and the deviations):
+- **Pressure of the water (hydrostatics and Froude-Krylov)**: over vertical columns under the body (the pool's own
+  cells, elsewhere a grid of at least FOOTPRINT_COLUMNS across the body's smallest dimension) each column's
+  submerged chord h = [bottom, min(top, water)] of the rotated shape carries rho g h dA along the local surface's
+  normal direction (-dz/dx, -dz/dy, 1): the pressure of the incident wave taken hydrostatic below its local
+  surface (as in Kerner's boat model and gz-waves), applied at the chord's centre, so buoyancy moments, the
+  metacentric height and the wave's heave, roll and pitch excitation all follow from the geometry.
+- **Radiation**: added mass and radiation damping in heave, roll and pitch from linear potential flow (BEM
+  tables, ``body_hydro``) at the body's natural frequency of each, acting on the motion relative to the water
+  (the Morison form: the water's acceleration A a_w enters as the diffraction force, so a body in a long wave
+  moves with it). Added mass scales with the submerged volume (none in the air).
+- **Viscous drag**: quadratic, 0.5 rho Cd |u_rel| u_rel, on each wet column's bottom for the vertical motion (it
+  damps heave, roll and pitch where they are large) and on the submerged frontal area for the horizontal one,
+  relative to the water's orbital velocity, so bodies drift with the surface current; a yaw drag of the same
+  form.
+- **Gravity** and **contacts**: the floor, a pool's walls and other bodies push back at the deepest penetrating
+  point (inelastic, with Coulomb friction), and the body is moved out of the overlap.
+Integration: linearly implicit Euler (the damping Jacobian's diagonal taken implicit, unconditionally stable for
+any drag), positions and orientations after the velocities (symplectic Euler), the rotation by the exact
+exponential map. Bodies whose hydrostatic frequency is too fast for the step sub-step against the same water.
 
-Simplifications: no rotation (boxes stay axis-aligned, no torques), no added mass, buoyancy vertical only (no
-horizontal Froude-Krylov force from surface slopes, so on a height field, whose water has no horizontal velocity,
-bodies do not drift), bodies neither collide with each other nor share water where their footprints overlap.
-Contacts are inelastic: the floor z = -depth is a resting contact (a body reaching it stops there, its downward
-velocity zeroed) and a pool's walls stop a body's footprint at the wall.
+**Pool coupling (held columns)**: where a body floats on a pool, the cells under it whose chord reaches the water
+are held at the level of their own water column (the water's surface there is the body's bottom, or, over a
+submerged part, the head less the chord), their faces are walls for the water (HeightField.hold), and the volume
+each held cell gains or loses moves to its nearest free water cell. The pressure under the body is the head of
+that nearest free water (the exact linear shallow-water result for a lid: the pressure under a floating body is
+the head of the water at its edges, whereas the water under it is not a free surface). This exchange is
+energy-consistent to first order: a body moving down by dz moves rho g dA dz of water to the head it pushes
+against, so the pool + body energy cannot grow through the coupling (the Mueller-Fischer scheme, where the
+columns under a body refill and the body feels the refilled level, delays the restoring force by the refill
+time: negative damping, measured growing without bound at zero damping). The pool then radiates the waves that
+damp a body; its table radiation damping is not added there (it would count twice).
 """
 from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from functools import lru_cache
 
+import numba as nb
 import numpy as np
+import scipy.ndimage
 
 from water_sim.constants import GRAVITY, WATER_DENSITY
 from water_sim.scene_clock import check_not_before, steps_at
 from water_sim.surfaces.base import MAX_COORDINATE, WaterSurface, validate_time
+from water_sim.surfaces.body_hydro import HydroCoefficients, hydro_coefficients
+from water_sim.surfaces.body_shapes import (
+    SHAPES,
+    SPHERE,
+    mesh_drag,
+    mesh_pressure,
+    quaternion_matrix,
+    rotate_quaternion,
+    shape_params,
+    signed_distance,
+    surface_mesh,
+    vertical_chord,
+)
 from water_sim.surfaces.heightfield import MAX_STEPS_PER_CALL, HeightField
 
-SHAPES = ("sphere", "box")
+SHAPE_NAMES = SHAPES.names()
 DENSITY_RANGE = (1.0, 20000.0)   # kg/m^3: lighter than a foam, heavier than tungsten is refused
 DRAG_COEFFICIENT = 1.0
-HEAVE_DAMPING_RATIO = 0.1
+"""Quadratic drag coefficient of every face: the order of a bluff body's at high Reynolds number (a flat plate
+normal to the flow 1.2, a cube 1.05, a sphere 0.47; Hoerner, Fluid-Dynamic Drag, 1965)."""
+FRICTION_COEFFICIENT = 0.5
+"""Coulomb friction of the contacts (wet wood or plastic on concrete is 0.3-0.6)."""
 DEFAULT_TIME_STEP = 0.01         # s, bodies on a surface without its own step (procedural oceans)
 MAX_OMEGA_DT = 0.5               # omega dt per body sub-step: symplectic Euler is stable below 2, accurate below ~0.5
 MAX_SUBSTEPS = 64
-FOOTPRINT_COLUMNS = 8            # columns across a body on a surface without its own columns (see footprint)
+FOOTPRINT_COLUMNS = 10
+"""Columns across the body's middle extent (a hull's beam) on a surface without its own columns: a rectangle's
+waterplane inertia (its roll stiffness) then errs by 1 / 10^2 = 1%, its roll period by 0.5%."""
 MIN_BODY_SIZE = 0.01
 """m: the smallest radius or edge. Below about a centimetre surface tension (capillary length of water 2.7 mm),
 which this hydrostatic model leaves out, carries a body; and its mass (rho V) would go to zero."""
 MAX_BODY_SPEED = 100.0           # m/s: a spawn velocity above this is refused (fast boats reach ~40 m/s)
+MAX_BODY_SPIN = 50.0             # rad/s: a spawn angular velocity above this is refused
 MAX_BODY_HEIGHT = 1e4            # m: |z| of a spawned body's centre
 MAX_FOOTPRINT_COLUMNS = 128 * 128
 """Columns under one body: each body step samples the surface there, so an extreme aspect ratio (a 1000 m x 1 cm
 box, whose footprint cells follow its short side) is refused rather than sampling millions of points a step."""
-MAX_TOTAL_FOOTPRINT_COLUMNS = 2 * MAX_FOOTPRINT_COLUMNS
-"""Columns under all bodies of one system: what one body step samples (~20 ms on a 256^2 FFT ocean here), so many
-bodies cannot slow the frames without bound either."""
+MAX_TOTAL_FOOTPRINT_COLUMNS = 4 * MAX_FOOTPRINT_COLUMNS
+"""Columns under all bodies of one system (their meshes have about as many vertices): what one body step samples
+(~15 ms for 20 000 points on a 256^2 FFT ocean here), so many bodies cannot slow the frames without bound."""
+UNIT_QUATERNION_TOLERANCE = 1e-3
+"""An orientation whose norm is further than this from 1 is refused (not silently normalised: it is a mistake)."""
+FULL_ADDED_MASS_FRACTION = 0.5
+"""Added mass is the table's while the body has at least this fraction of its resting submerged volume in the
+water, and falls linearly to 0 out of it (a body in the air moves no water)."""
+
+HEAD_TIME_OFFSET = -0.5
+"""The head a body feels is the pool's level half a step back, u - dt v / 2: the leapfrog's velocity v lives
+half a step after u, and only at u's midpoint is the exchange of a spilled volume energy-consistent (measured:
+the pool + body energy drifts up with u itself, +13 J in 10 s for a 0.5 x 1 x 0.5 m box at zero damping, and down
+by 0.1 J per second at the midpoint)."""
 
 
 @dataclass
 class RigidBody:
-    """A sphere (size = (radius,)) or an axis-aligned box (size = full edge lengths (lx, ly, lz)); SI units."""
+    """A rigid body of uniform density: ``shape`` in SHAPE_NAMES with its ``size`` (body_shapes), pose (centre of
+    mass, unit quaternion (x, y, z, w) body -> world) and velocities (world frame, angular in rad/s); SI units."""
     name: str
     shape: str
     size: np.ndarray
     density: float
     position: np.ndarray
     velocity: np.ndarray
-    _displaced: tuple = field(default=None, repr=False)   # (row, col, array): coupling volume per column last step
+    orientation: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 0.0, 1.0]))
+    angular_velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    hydro: HydroCoefficients | None = field(default=None, repr=False)
+    mesh: tuple | None = field(default=None, repr=False)      # (vertices (V, 3) body frame, triangles (T, 3))
+    water_velocity: float = field(default=0.0, repr=False)   # the water's vertical velocity seen last step
+
+    @property
+    def shape_class(self):
+        return SHAPES[self.shape]
+
+    @property
+    def kind(self) -> int:
+        return self.shape_class.kind
+
+    @property
+    def params(self) -> np.ndarray:
+        return shape_params(self.kind, self.size)
 
     @property
     def volume(self) -> float:
-        if self.shape == "sphere":
-            return 4.0 / 3.0 * math.pi * float(self.size[0]) ** 3
-        return float(np.prod(self.size))
+        return self.shape_class.volume(self.size)
 
     @property
     def mass(self) -> float:
         return self.density * self.volume
 
     @property
+    def inertia(self) -> np.ndarray:
+        """Principal moments of inertia about the body's axes (kg m^2)."""
+        return self.shape_class.inertia(self.size, self.mass)
+
+    @property
+    def rotation(self) -> np.ndarray:
+        return quaternion_matrix(self.orientation)
+
+    @property
     def half_extent(self) -> tuple[float, float, float]:
-        if self.shape == "sphere":
-            r = float(self.size[0])
-            return r, r, r
-        lx, ly, lz = (float(s) for s in self.size)
-        return 0.5 * lx, 0.5 * ly, 0.5 * lz
+        """Half extents along the body's own axes (m)."""
+        return tuple(float(h) for h in self.shape_class.half_extent(self.size))
+
+    @property
+    def world_half_extent(self) -> np.ndarray:
+        """Half extents of the body's axis-aligned bounding box in the world (m)."""
+        rot = self.rotation
+        if self.kind == SPHERE:
+            return np.full(3, float(self.size[0]))
+        if self.shape == "cylinder":
+            r, half_length = float(self.size[0]), 0.5 * float(self.size[1])
+            axis = np.abs(rot[:, 0])
+            return axis * half_length + r * np.sqrt(np.maximum(0.0, 1.0 - axis * axis))
+        return np.abs(rot) @ np.asarray(self.half_extent)
 
     @property
     def bottom(self) -> float:
-        return float(self.position[2]) - self.half_extent[2]
+        return float(self.position[2]) - float(self.world_half_extent[2])
 
-
-@dataclass(frozen=True)
-class Footprint:
-    """Columns under a body: a window of the surface grid (rows i0.., cols j0..), cell centres xs/ys, the covered
-    area fraction w per column, and (spheres) the half chord length per column."""
-    i0: int
-    j0: int
-    xs: np.ndarray
-    ys: np.ndarray
-    weight: np.ndarray
-    half_chord: np.ndarray | None
-    cell: float        # column spacing (m)
+    @property
+    def bounding_radius(self) -> float:
+        if self.kind == SPHERE:
+            return float(self.size[0])
+        return float(np.linalg.norm(self.half_extent)) if self.shape == "box" else \
+            math.hypot(float(self.size[0]), 0.5 * float(self.size[1]))
 
 
 def _finite_vector(name: str, value, n: int) -> np.ndarray:
@@ -113,19 +181,314 @@ def _finite_vector(name: str, value, n: int) -> np.ndarray:
     return value
 
 
-def _overlap(centres: np.ndarray, half_cell: float, lo: float, hi: float) -> np.ndarray:
-    """Fraction of each cell [c - half_cell, c + half_cell] inside [lo, hi]."""
-    return np.clip((np.minimum(centres + half_cell, hi) - np.maximum(centres - half_cell, lo)) / (2 * half_cell),
-                   0.0, 1.0)
+@lru_cache(maxsize=256)
+def _coefficients(shape: str, size: tuple, density: float) -> HydroCoefficients:
+    cls = SHAPES[shape]
+    size_arr = np.asarray(size)
+    return hydro_coefficients(shape, size_arr, density, cls.inertia(size_arr, density * cls.volume(size_arr)))
 
+
+@lru_cache(maxsize=256)
+def _mesh(shape: str, size: tuple, edge: float):
+    vertices, triangles = surface_mesh(shape, size, edge)
+    vertices.flags.writeable = False
+    triangles.flags.writeable = False
+    return vertices, triangles
+
+
+# --- kernels ------------------------------------------------------------------------------------------------------
+
+_JIT = dict(cache=True, nogil=True, error_model="numpy")
+_LOADS = 21   # force 3, torque 3, volume, waterplane area, waterplane second moments 2, wet area, water velocity 3,
+#               vertical drag slope, roll and pitch drag slopes (world x, y), 3 spare
+
+
+@nb.njit(**_JIT)
+def _chords(kind, p, rot, cx, cy, cz, xs, ys, lo, hi):
+    for i in range(ys.size):
+        for j in range(xs.size):
+            lo[i, j], hi[i, j] = vertical_chord(kind, p, rot, cx, cy, cz, xs[j], ys[i])
+
+
+@nb.njit(**_JIT)
+def _column_loads(kind, p, rot, c, v, w, xs, ys, water, slope_x, slope_y, water_vel, area, cd, rho, g, out_h):
+    """Pressure and vertical drag summed over the columns (module docstring); out_h gets the submerged chord
+    per column."""
+    out = np.zeros(_LOADS)
+    for i in range(ys.size):
+        ry = ys[i] - c[1]
+        for j in range(xs.size):
+            lo, hi = vertical_chord(kind, p, rot, c[0], c[1], c[2], xs[j], ys[i])
+            top = min(hi, water[i, j])
+            h = top - lo
+            if lo >= hi or h <= 0.0:
+                out_h[i, j] = 0.0
+                continue
+            out_h[i, j] = h
+            rx = xs[j] - c[0]
+            buoyancy = rho * g * h * area
+            fx, fy, fz = -buoyancy * slope_x[i, j], -buoyancy * slope_y[i, j], buoyancy
+            rz = lo + 0.5 * h - c[2]
+            # vertical drag on the column's bottom face, relative to the water
+            rzb = lo - c[2]
+            rel = v[2] + w[0] * ry - w[1] * rx - water_vel[i, j, 2]
+            slope = 0.5 * rho * cd * area * abs(rel)
+            fd = -slope * rel
+            out[0] += fx
+            out[1] += fy
+            out[2] += fz + fd
+            out[3] += ry * fz - rz * fy + ry * fd
+            out[4] += rz * fx - rx * fz - rx * fd
+            out[5] += rx * fy - ry * fx
+            out[6] += h * area
+            if hi > water[i, j]:
+                out[7] += area
+                out[8] += ry * ry * area
+                out[9] += rx * rx * area
+            out[10] += area
+            for k in range(3):
+                out[11 + k] += water_vel[i, j, k] * h * area
+            out[14] += slope
+            out[15] += slope * ry * ry
+            out[16] += slope * rx * rx
+            _ = rzb
+    return out
+
+
+@nb.njit(**_JIT)
+def _deepest_point(kind_b, p_b, rot_b, c_b, points):
+    """(depth, index) of the deepest of ``points`` (world, (n, 3)) inside body b (depth > 0), or (0, -1)."""
+    best, index = 0.0, -1
+    for k in range(points.shape[0]):
+        dx, dy, dz = points[k, 0] - c_b[0], points[k, 1] - c_b[1], points[k, 2] - c_b[2]
+        x = rot_b[0, 0] * dx + rot_b[1, 0] * dy + rot_b[2, 0] * dz
+        y = rot_b[0, 1] * dx + rot_b[1, 1] * dy + rot_b[2, 1] * dz
+        z = rot_b[0, 2] * dx + rot_b[1, 2] * dy + rot_b[2, 2] * dz
+        d = -signed_distance(kind_b, p_b, x, y, z)
+        if d > best:
+            best, index = d, k
+    return best, index
+
+
+@nb.njit(**_JIT)
+def _normal(kind, p, rot, c, point):
+    """Outward unit normal of body (kind, p, rot, c) at the world point (central differences of the signed
+    distance, in the world)."""
+    eps = 1e-5 * max(p[0], 1e-6)
+    n = np.zeros(3)
+    for a in range(3):
+        for sign in (1.0, -1.0):
+            q = point.copy()
+            q[a] += sign * eps
+            dx, dy, dz = q[0] - c[0], q[1] - c[1], q[2] - c[2]
+            x = rot[0, 0] * dx + rot[1, 0] * dy + rot[2, 0] * dz
+            y = rot[0, 1] * dx + rot[1, 1] * dy + rot[2, 1] * dz
+            z = rot[0, 2] * dx + rot[1, 2] * dy + rot[2, 2] * dz
+            n[a] += sign * signed_distance(kind, p, x, y, z)
+    norm = math.sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2])
+    if norm < 1e-30:
+        return np.array([0.0, 0.0, 1.0])
+    return n / norm
+
+
+def spill_targets(blocked: np.ndarray, wet: np.ndarray):
+    """_spill_targets on the bounding box of the blocked cells grown by one cell (exact: outside it every cell is
+    free), returned for the whole grid."""
+    ny, nx = blocked.shape
+    targets = np.zeros((ny, nx, 4, 2), np.int64)
+    weights = np.zeros((ny, nx, 4))
+    rows = np.flatnonzero(blocked.any(axis=1))
+    cols = np.flatnonzero(blocked.any(axis=0))
+    if rows.size == 0:
+        return targets, weights
+    r0, r1 = max(rows[0] - 1, 0), min(rows[-1] + 2, ny)
+    c0, c1 = max(cols[0] - 1, 0), min(cols[-1] + 2, nx)
+    t, w = _spill_targets(np.ascontiguousarray(blocked[r0:r1, c0:c1]), np.ascontiguousarray(wet[r0:r1, c0:c1]))
+    t[..., 0] += r0
+    t[..., 1] += c0
+    targets[r0:r1, c0:c1] = t
+    weights[r0:r1, c0:c1] = w
+    return targets, weights
+
+
+@nb.njit(**_JIT)
+def _spill_targets(blocked, wet):
+    """For every blocked (held) cell the free water cells its volume goes to and comes from: the nearest free cell
+    along its row and column (left, right, down, up), the nearest of those sharing equally (so that a footprint
+    symmetric about the grid spills symmetrically; a nearest-cell transform breaks its ties one way and tilts a
+    floating box). targets (ny, nx, 4, 2) rows/cols, weights (ny, nx, 4); a cell with no free cell in its row or
+    column gets none (weights 0)."""
+    ny, nx = blocked.shape
+    targets = np.zeros((ny, nx, 4, 2), np.int64)
+    weights = np.zeros((ny, nx, 4))
+    dist = np.full((ny, nx, 4), np.inf)
+    for i in range(ny):
+        last = -1
+        for j in range(nx):
+            if not blocked[i, j]:
+                last = j if wet[i, j] else -1
+            elif last >= 0:
+                dist[i, j, 0] = j - last
+                targets[i, j, 0, 0], targets[i, j, 0, 1] = i, last
+        last = -1
+        for j in range(nx - 1, -1, -1):
+            if not blocked[i, j]:
+                last = j if wet[i, j] else -1
+            elif last >= 0:
+                dist[i, j, 1] = last - j
+                targets[i, j, 1, 0], targets[i, j, 1, 1] = i, last
+    for j in range(nx):
+        last = -1
+        for i in range(ny):
+            if not blocked[i, j]:
+                last = i if wet[i, j] else -1
+            elif last >= 0:
+                dist[i, j, 2] = i - last
+                targets[i, j, 2, 0], targets[i, j, 2, 1] = last, j
+        last = -1
+        for i in range(ny - 1, -1, -1):
+            if not blocked[i, j]:
+                last = i if wet[i, j] else -1
+            elif last >= 0:
+                dist[i, j, 3] = last - i
+                targets[i, j, 3, 0], targets[i, j, 3, 1] = last, j
+    for i in range(ny):
+        for j in range(nx):
+            if not blocked[i, j]:
+                continue
+            best = min(min(dist[i, j, 0], dist[i, j, 1]), min(dist[i, j, 2], dist[i, j, 3]))
+            if best == np.inf:
+                continue
+            n = 0
+            for k in range(4):
+                if dist[i, j, k] == best:
+                    n += 1
+            for k in range(4):
+                if dist[i, j, k] == best:
+                    weights[i, j, k] = 1.0 / n
+    return targets, weights
+
+
+# --- contacts -----------------------------------------------------------------------------------------------------
+
+@lru_cache(maxsize=256)
+def _contact_points(shape: str, size: tuple) -> np.ndarray:
+    points = SHAPES[shape].contact_points(np.asarray(size))
+    points.flags.writeable = False
+    return points
+
+
+def _world_points(body: RigidBody) -> np.ndarray:
+    return body.position + _contact_points(body.shape, tuple(float(s) for s in body.size)) @ body.rotation.T
+
+
+def _inverse_inertia_world(body: RigidBody) -> np.ndarray:
+    rot = body.rotation
+    return rot @ np.diag(1.0 / body.inertia) @ rot.T
+
+
+def _impulse(body: RigidBody, point: np.ndarray, impulse: np.ndarray) -> None:
+    body.velocity = body.velocity + impulse / body.mass
+    body.angular_velocity = body.angular_velocity + _inverse_inertia_world(body) @ np.cross(point - body.position,
+                                                                                           impulse)
+
+
+def _point_velocity(body: RigidBody, point: np.ndarray) -> np.ndarray:
+    return body.velocity + np.cross(body.angular_velocity, point - body.position)
+
+
+def _resolve(a: RigidBody, b: RigidBody | None, point: np.ndarray, normal: np.ndarray, depth: float) -> None:
+    """Push a out of b (None: a fixed plane) along ``normal`` (pointing into a) by ``depth`` and stop their
+    approach at ``point`` (restitution 0) with Coulomb friction."""
+    inv_a = 1.0 / a.mass
+    inv_b = 0.0 if b is None else 1.0 / b.mass
+    share = inv_a / (inv_a + inv_b)
+    a.position = a.position + normal * depth * share
+    if b is not None:
+        b.position = b.position - normal * depth * (1.0 - share)
+    rel = _point_velocity(a, point) - (0.0 if b is None else _point_velocity(b, point))
+    approach = float(rel @ normal)
+    if approach >= 0.0:
+        return
+
+    def effective(body, direction):
+        arm = np.cross(point - body.position, direction)
+        return 1.0 / body.mass + float(arm @ (_inverse_inertia_world(body) @ arm))
+
+    k_n = effective(a, normal) + (0.0 if b is None else effective(b, normal))
+    j_n = -approach / k_n
+    tangent = rel - approach * normal
+    speed = float(np.linalg.norm(tangent))
+    j = j_n * normal
+    if speed > 1e-12:
+        t = tangent / speed
+        k_t = effective(a, t) + (0.0 if b is None else effective(b, t))
+        j = j - min(speed / k_t, FRICTION_COEFFICIENT * j_n) * t
+    _impulse(a, point, j)
+    if b is not None:
+        _impulse(b, point, -j)
+
+
+def _plane_contact(body: RigidBody, normal: np.ndarray, offset: float) -> None:
+    """Contact with the half space normal . x >= offset (the water side)."""
+    if float(normal @ body.position) - offset > body.bounding_radius:
+        return   # too far to touch
+    if body.kind == SPHERE:
+        depth = offset - float(normal @ body.position) + float(body.size[0])
+        point = body.position - normal * float(body.size[0])
+    else:
+        points = _world_points(body)
+        depths = offset - points @ normal
+        inside = depths > 0.0
+        if not inside.any():
+            return
+        # the depth-weighted centre of the points inside: a face landing flat is pushed at its centre, not at
+        # one corner (which would spin it up)
+        depth = float(depths.max())
+        point = (points[inside] * depths[inside, None]).sum(axis=0) / depths[inside].sum()
+    if depth > 0.0:
+        _resolve(body, None, point, normal, depth)
+
+
+def _pair_contact(a: RigidBody, b: RigidBody) -> None:
+    """Contact of two bodies: the deepest contact point of one inside the other (a sphere: its centre's distance)."""
+    if a.kind == SPHERE and b.kind == SPHERE:
+        d = a.position - b.position
+        dist = float(np.linalg.norm(d))
+        depth = float(a.size[0] + b.size[0]) - dist
+        if depth > 0.0:
+            normal = d / dist if dist > 1e-12 else np.array([0.0, 0.0, 1.0])
+            _resolve(a, b, b.position + normal * float(b.size[0]), normal, depth)
+        return
+    best = (0.0, None, None, None)
+    for inner, outer, sign in ((a, b, 1.0), (b, a, -1.0)):
+        if inner.kind == SPHERE:
+            dx = inner.position - outer.position
+            local = outer.rotation.T @ dx
+            depth = float(inner.size[0]) - signed_distance(outer.kind, outer.params, *local)
+            if depth > best[0]:
+                normal = _normal(outer.kind, outer.params, outer.rotation, outer.position, inner.position)
+                best = (depth, inner.position - normal * float(inner.size[0]), sign * normal, None)
+            continue
+        points = _world_points(inner)
+        depth, k = _deepest_point(outer.kind, outer.params, outer.rotation, outer.position, points)
+        if k >= 0 and depth > best[0]:
+            normal = _normal(outer.kind, outer.params, outer.rotation, outer.position, points[k])
+            best = (depth, points[k], sign * normal, None)
+    depth, point, normal, _ = best
+    if depth > 0.0:
+        _resolve(a, b, point, normal, depth)
+
+
+# --- the system ---------------------------------------------------------------------------------------------------
 
 class BodySystem:
     """Bodies floating on ``surface``. On a HeightField the system owns time: ``advance_to`` sub-steps water and
     bodies together with the height field's step (advance the water only through here). On any other
-    WaterSurface the bodies just float on it (no coupling), stepped with ``time_step`` (default 0.01 s)."""
+    WaterSurface the bodies float on it (no coupling), stepped with ``time_step`` (default 0.01 s)."""
 
     def __init__(self, surface: WaterSurface, time_step: float | None = None, floor_depth: float | None = None,
-                 drag_coefficient: float = DRAG_COEFFICIENT, heave_damping_ratio: float = HEAVE_DAMPING_RATIO,
+                 drag_coefficient: float = DRAG_COEFFICIENT, radiation: bool = True,
                  surface_time_origin: float = 0.0):
         if not isinstance(surface, WaterSurface):
             raise ValueError(f"surface must be a WaterSurface, got {type(surface).__name__}")
@@ -143,13 +506,13 @@ class BodySystem:
         depth = float(depth)
         if not depth > 0.0:
             raise ValueError(f"floor_depth must be > 0 (inf: no floor), got {depth}")
-        for name, value in (("drag_coefficient", drag_coefficient), ("heave_damping_ratio", heave_damping_ratio)):
-            if not (math.isfinite(float(value)) and float(value) >= 0.0):
-                raise ValueError(f"{name} must be finite and >= 0, got {value}")
+        drag_coefficient = float(drag_coefficient)
+        if not (math.isfinite(drag_coefficient) and drag_coefficient >= 0.0):
+            raise ValueError(f"drag_coefficient must be finite and >= 0, got {drag_coefficient}")
         self.time_step = dt
         self.floor = -depth
-        self.drag_coefficient = float(drag_coefficient)
-        self.heave_damping_ratio = float(heave_damping_ratio)
+        self.drag_coefficient = drag_coefficient
+        self.radiation = bool(radiation)
         self._bodies: dict[int, RigidBody] = {}
         self._ids = itertools.count(1)
         self._steps = surface.steps_taken if self.coupled else 0
@@ -157,6 +520,8 @@ class BodySystem:
         # A procedural surface is a function of absolute time (e.g. the ROS clock): the bodies' time 0 is its
         # ``surface_time_origin``.
         self._surface_time_origin = validate_time(surface_time_origin)
+        if self.coupled:
+            self._lids = np.zeros(surface.geometry.shape, dtype=bool)
 
     # --- bodies ---------------------------------------------------------------------------------------
 
@@ -165,13 +530,16 @@ class BodySystem:
         """The live bodies by id (a new dict; the bodies themselves are the live objects)."""
         return dict(self._bodies)
 
-    def spawn(self, shape: str, size, density: float, position, velocity=(0.0, 0.0, 0.0), name: str = "") -> int:
+    def spawn(self, shape: str, size, density: float, position, velocity=(0.0, 0.0, 0.0), name: str = "",
+              orientation=(0.0, 0.0, 0.0, 1.0), angular_velocity=(0.0, 0.0, 0.0)) -> int:
         """Add a body; returns its id. Refuses unknown shapes, sizes below MIN_BODY_SIZE (on a pool: narrower than
         one of its cells) or wider than the patch, density outside DENSITY_RANGE, non-finite or out-of-patch
-        poses, speeds above MAX_BODY_SPEED, footprints above MAX_FOOTPRINT_COLUMNS and bodies below the floor."""
+        poses, non-unit quaternions, speeds above MAX_BODY_SPEED or spins above MAX_BODY_SPIN, footprints above
+        MAX_FOOTPRINT_COLUMNS and bodies below the floor. Changes nothing when it refuses."""
         if shape not in SHAPES:
-            raise ValueError(f"shape must be one of {SHAPES}, got {shape!r}")
-        size = _finite_vector("size", size, 1 if shape == "sphere" else 3)
+            raise ValueError(f"shape must be one of {SHAPE_NAMES}, got {shape!r}")
+        cls = SHAPES[shape]
+        size = _finite_vector(f"size ({cls.size_help})", size, cls.size_count)
         if (size < MIN_BODY_SIZE).any():
             raise ValueError(f"sizes must be >= {MIN_BODY_SIZE} m (below that surface tension, which the model "
                              f"leaves out, carries a body), got {size.tolist()}")
@@ -180,19 +548,29 @@ class BodySystem:
             raise ValueError(f"density must be in {list(DENSITY_RANGE)} kg/m^3, got {density}")
         position = _finite_vector("position", position, 3)
         velocity = _finite_vector("velocity", velocity, 3)
+        orientation = _finite_vector("orientation (quaternion x, y, z, w)", orientation, 4)
+        norm = math.sqrt(float(orientation @ orientation))
+        if abs(norm - 1.0) > UNIT_QUATERNION_TOLERANCE:
+            raise ValueError(f"orientation must be a unit quaternion (x, y, z, w), got norm {norm:g}")
+        orientation = orientation / norm
+        angular_velocity = _finite_vector("angular velocity", angular_velocity, 3)
         if max(abs(position[0]), abs(position[1])) > MAX_COORDINATE or abs(position[2]) > MAX_BODY_HEIGHT:
             raise ValueError(f"position must lie within |x|, |y| <= {MAX_COORDINATE:g} m and |z| <= "
                              f"{MAX_BODY_HEIGHT:g} m, got {position.tolist()}")
         speed = math.hypot(*velocity)   # no overflow for any finite components
         if speed > MAX_BODY_SPEED:
             raise ValueError(f"speed must be <= {MAX_BODY_SPEED:g} m/s, got {speed:g}")
-        body = RigidBody(str(name), shape, size, density, position, velocity)
+        spin = math.hypot(*angular_velocity)
+        if spin > MAX_BODY_SPIN:
+            raise ValueError(f"angular speed must be <= {MAX_BODY_SPIN:g} rad/s, got {spin:g}")
+        body = RigidBody(str(name), shape, size, density, position, velocity, orientation, angular_velocity)
         geometry = self.surface.geometry
-        if max(body.half_extent[:2]) * 2.0 > min(geometry.size):
+        if 2.0 * body.bounding_radius > min(geometry.size):
             raise ValueError(f"body ({size.tolist()}) is larger than the surface patch {geometry.size}")
-        if self.coupled and min(body.half_extent[:2]) * 2.0 < geometry.resolution:
+        if self.coupled and float(np.sort(2.0 * cls.half_extent(size))[1]) < geometry.resolution:
             raise ValueError(f"body ({size.tolist()}) is narrower than one cell of the pool "
-                             f"({geometry.resolution:g} m): its buoyancy could not be resolved")
+                             f"({geometry.resolution:g} m) across its middle extent: its buoyancy could not be "
+                             f"resolved")
         columns = self.footprint_columns(body)
         if columns > MAX_FOOTPRINT_COLUMNS:
             raise ValueError(f"body ({size.tolist()}) would need {columns} footprint columns > "
@@ -205,194 +583,321 @@ class BodySystem:
             raise ValueError(f"body centre ({position[0]}, {position[1]}) lies outside the pool")
         if body.bottom < self.floor:
             raise ValueError(f"body bottom {body.bottom} m lies below the floor {self.floor} m")
-        if self.coupled:
-            # Spawned in place: the water has already made room (its columns under the body are at the level it
-            # would refill them to), so only later changes of the displacement make waves.
-            fp = self.footprint(body)
-            level = np.full(fp.weight.shape, self.surface.mean_level)
-            body._displaced = (fp.i0, fp.j0, self.submerged_heights(body, fp, level).astype(np.float32))
+        key = (shape, tuple(float(s) for s in size), density)
+        body.hydro = _coefficients(*key)
+        body.mesh = _mesh(shape, tuple(float(s) for s in size), self._footprint_cell(body))
         body_id = next(self._ids)
         self._bodies[body_id] = body
+        if self.coupled:
+            # Spawned in place: the water has already made room (its displaced volume is spread over the whole
+            # pool), so only later motion makes waves.
+            self._hold(spread=True)
         return body_id
 
     def remove(self, body_id: int) -> RigidBody:
-        """Remove a body; returns it. The water is left as it is: any hole the body still holds open refills by
-        itself through the wave equation (the coupling only ever moved water, see _couple)."""
+        """Remove a body; returns it. Its cells are released: the hole it held open refills by itself through the
+        wave equation (the coupling only ever moved water)."""
         if body_id not in self._bodies:
             raise ValueError(f"no body with id {body_id}")
-        return self._bodies.pop(body_id)
+        body = self._bodies.pop(body_id)
+        if self.coupled:
+            self._hold()
+        return body
 
     # --- geometry ---------------------------------------------------------------------------------------
 
     def _footprint_cell(self, body: RigidBody) -> float:
-        res = self.surface.geometry.resolution
-        return res if self.coupled else min(res, 2.0 * min(body.half_extent[:2]) / FOOTPRINT_COLUMNS)
+        # the middle of the three extents: the beam of a hull, whatever its height
+        beam = float(np.sort(2.0 * np.asarray(body.half_extent))[1])
+        return min(self.surface.geometry.resolution, beam / FOOTPRINT_COLUMNS)
 
     def footprint_columns(self, body: RigidBody) -> int:
-        """How many columns the body's footprint has (before it is allocated)."""
+        """How many columns the body's footprint has (before it is allocated), at its widest orientation."""
         res = self._footprint_cell(body)
-        hx, hy, _ = body.half_extent
-        return (math.ceil(2.0 * hx / res) + 1) * (math.ceil(2.0 * hy / res) + 1)
+        return (math.ceil(2.0 * body.bounding_radius / res) + 1) ** 2
 
-    def footprint(self, body: RigidBody, cell: float | None = None) -> Footprint:
-        """The columns under the body. On a HeightField its own cells; on other surfaces (sampled anywhere)
-        columns of ``cell`` metres, by default the surface's cells refined so that the body spans at least
-        FOOTPRINT_COLUMNS of them (a 1 m buoy on a 1 m ocean grid would otherwise be seen by one column)."""
+    def _window(self, body: RigidBody):
+        """(xs, ys, area): the centres of columns tiling the body's world bounding box, centred on the body (so an
+        upright body's waterplane is symmetric whatever the surface's grid, and an upright box's is exact), at
+        least FOOTPRINT_COLUMNS across its beam and no coarser than the surface's cells; ``area`` is one column's."""
+        cell = self._footprint_cell(body)
+        ax, ay, _ = body.world_half_extent
+        nx, ny = (max(1, math.ceil(2.0 * a / cell - 1e-9)) for a in (ax, ay))
+        dx, dy = 2.0 * ax / nx, 2.0 * ay / ny
+        xs = float(body.position[0]) + (np.arange(nx) - 0.5 * (nx - 1)) * dx
+        ys = float(body.position[1]) + (np.arange(ny) - 0.5 * (ny - 1)) * dy
+        return xs, ys, dx * dy
+
+    def _cell_window(self, body: RigidBody):
+        """(rows, cols, xs, ys): the pool cells under the body's world bounding box (slices) and their centres."""
         geometry = self.surface.geometry
-        res = self._footprint_cell(body) if cell is None else float(cell)
-        ox, oy = geometry.origin
-        hx, hy, _ = body.half_extent
+        (ox, oy), res = geometry.origin, geometry.resolution
+        ny, nx = geometry.shape
+        ax, ay, _ = body.world_half_extent
         x, y = float(body.position[0]), float(body.position[1])
-        j0 = int(math.floor((x - hx - ox) / res))
-        j1 = int(math.ceil((x + hx - ox) / res))
-        i0 = int(math.floor((y - hy - oy) / res))
-        i1 = int(math.ceil((y + hy - oy) / res))
-        if self.coupled:   # the pool ends at its walls
-            ny, nx = geometry.shape
-            j0, j1, i0, i1 = max(j0, 0), min(j1, nx), max(i0, 0), min(i1, ny)
-            j1, i1 = max(j1, j0), max(i1, i0)
-        xs = ox + (np.arange(j0, j1) + 0.5) * res
-        ys = oy + (np.arange(i0, i1) + 0.5) * res
-        if body.shape == "box":
-            weight = _overlap(ys, 0.5 * res, y - hy, y + hy)[:, None] * _overlap(xs, 0.5 * res, x - hx, x + hx)
-            return Footprint(i0, j0, xs, ys, weight, None, res)
-        r2 = (xs[None, :] - x) ** 2 + (ys[:, None] - y) ** 2
-        chord2 = hx * hx - r2
-        return Footprint(i0, j0, xs, ys, (chord2 > 0.0).astype(np.float64), np.sqrt(np.maximum(chord2, 0.0)),
-                         res)
+        j0, j1 = max(int(math.floor((x - ax - ox) / res)), 0), min(int(math.ceil((x + ax - ox) / res)), nx)
+        i0, i1 = max(int(math.floor((y - ay - oy) / res)), 0), min(int(math.ceil((y + ay - oy) / res)), ny)
+        j1, i1 = max(j1, j0), max(i1, i0)
+        return (slice(i0, i1), slice(j0, j1), ox + (np.arange(j0, j1) + 0.5) * res,
+                oy + (np.arange(i0, i1) + 0.5) * res)
 
-    def _column_extent(self, body: RigidBody, fp: Footprint, z: float):
-        """(bottom, height) of the body per footprint column with its centre at height z."""
-        if fp.half_chord is None:
-            hz = body.half_extent[2]
-            return z - hz, 2.0 * hz
-        return z - fp.half_chord, 2.0 * fp.half_chord
+    def chords(self, body: RigidBody, xs: np.ndarray, ys: np.ndarray):
+        """(low, high) world z where the vertical lines through the points (xs x ys grid) cross the body (low >=
+        high where they miss it)."""
+        lo = np.empty((ys.size, xs.size))
+        hi = np.empty((ys.size, xs.size))
+        _chords(body.kind, body.params, body.rotation, *map(float, body.position), xs, ys, lo, hi)
+        return lo, hi
 
-    def submerged_heights(self, body: RigidBody, fp: Footprint, water: np.ndarray, z: float | None = None):
-        """Submerged height per footprint column (m, already weighted by the covered area fraction)."""
-        bottom, height = self._column_extent(body, fp, float(body.position[2]) if z is None else z)
-        return np.clip(water - bottom, 0.0, height) * fp.weight
+    # --- water --------------------------------------------------------------------------------------------
 
-    def _water(self, fp: Footprint):
-        """Water height and vertical water velocity above the footprint columns, float64 (rows, cols)."""
-        shape = (fp.ys.size, fp.xs.size)
-        if shape[0] == 0 or shape[1] == 0:
-            return np.full(shape, -math.inf), np.zeros(shape), np.zeros((3,))
-        if self.coupled:
-            # The cell centres are the height field's nodes: sample() there is exactly u and v.
-            rows = slice(fp.i0, fp.i0 + shape[0])
-            cols = slice(fp.j0, fp.j0 + shape[1])
-            return (self.surface.height[rows, cols].astype(np.float64),
-                    self.surface.velocity[rows, cols].astype(np.float64), None)
-        gx, gy = np.meshgrid(fp.xs, fp.ys)
-        s = self.surface.sample(gx, gy, self._surface_time_origin + self._t)
-        return s.z.reshape(shape), s.velocity[:, 2].reshape(shape), s.velocity
+    def _ocean_water(self, bodies):
+        """Water height and velocity under every mesh vertex of the bodies, one sample of the surface for all."""
+        if not bodies:
+            return []
+        points = [body.position + body.mesh[0] @ body.rotation.T for body in bodies]
+        xy = np.concatenate(points)
+        s = self.surface.sample(xy[:, 0], xy[:, 1], self._surface_time_origin + self._t)
+        out, start = [], 0
+        for p in points:
+            part = slice(start, start + len(p))
+            start = part.stop
+            out.append((s.z[part], s.velocity[part], np.zeros(3), None))
+        return out
+
+    def _pool_heads(self):
+        """The head (m) the water pushes with at every cell: its own where it is free, the mean of its spill
+        targets' (_spill_targets) where a body holds it; and the targets with their weights. The head is the
+        level half a step back (HEAD_TIME_OFFSET)."""
+        v = self.surface.velocity.astype(np.float64)
+        u = self.surface.height.astype(np.float64) + HEAD_TIME_OFFSET * self.surface.time_step * v
+        if not self._lids.any():
+            return u, None
+        targets, weights = spill_targets(self._lids, self.surface.wet)
+        heads = u.copy()
+        held = self._lids
+        heads[held] = (weights * u[targets[..., 0], targets[..., 1]]).sum(axis=-1)[held]
+        return heads, (targets, weights)
+
+    def _pool_water(self, bodies, heads, spill_map=None):
+        """Per body: (head, water velocity) under its mesh vertices (bilinear in the cells), the spill stiffness
+        of heave, roll and pitch, and its columns (the pool's cells under it) with their heads. The spill
+        stiffness, rho g dA sum_k (sum_{i -> k} w_ik l_i)^2 over the free cells k the held cells i under the body
+        spill into with the weights w_ik (lever l = 1, y - y_c, x - x_c), is how much this step's spill raises the
+        heads the body pushes against per metre (radian) it moves; the body feels half of it within the step
+        (the midpoint of the exchange, see _advance_body)."""
+        out = []
+        geometry = self.surface.geometry
+        (ox, oy), res = geometry.origin, geometry.resolution
+        ny, nx = geometry.shape
+        for body in bodies:
+            points = body.position + body.mesh[0] @ body.rotation.T
+            fx = np.clip((points[:, 0] - ox) / res - 0.5, 0.0, nx - 1.0)
+            fy = np.clip((points[:, 1] - oy) / res - 0.5, 0.0, ny - 1.0)
+            head = scipy.ndimage.map_coordinates(heads, [fy, fx], order=1, mode="nearest")
+            # The drag's water is still: under a body the pool's water moves with it (held), and the surface's
+            # vertical velocity around it is the wave the body itself makes.
+            vel = np.zeros((len(points), 3))
+            r_win, c_win, xs, ys = self._cell_window(body)
+            spill = np.zeros(3)
+            if spill_map is not None:
+                targets, weights = spill_map
+                held = self._lids[r_win, c_win]
+                if held.any():
+                    t = targets[r_win, c_win][held]            # (n, 4, 2)
+                    w = weights[r_win, c_win][held]            # (n, 4)
+                    flat = (t[..., 0] * nx + t[..., 1]).ravel()
+                    dx = np.zeros(held.shape) + (xs - body.position[0])[None, :]
+                    dy = np.zeros(held.shape) + (ys - body.position[1])[:, None]
+                    for k, lever in enumerate((np.ones(int(held.sum())), dy[held], dx[held])):
+                        sums = np.bincount(flat, weights=(w * lever[:, None]).ravel())
+                        spill[k] = WATER_DENSITY * GRAVITY * res * res * float((sums ** 2).sum())
+            out.append((head, vel, spill, (xs, ys, res * res, heads[r_win, c_win])))
+        return out
+
+    def _hold(self, spread: bool = False, heads: np.ndarray | None = None) -> None:
+        """Hold the pool's cells under the bodies at the level of their own water column: the body's bottom
+        where it floats, the head less the chord over a submerged part (module docstring); the volume each
+        held cell gains or loses comes from its nearest free water cell (``spread``: evenly from all free water,
+        so a body spawned in place makes no waves). A cell the bodies leave is released as it is: the hole
+        refills through the wave equation."""
+        surface = self.surface
+        if heads is None:   # the heads the step's bodies felt, when the water has not moved since
+            heads, _ = self._pool_heads()
+        shape = surface.geometry.shape
+        reference = surface.mean_level
+        lids = np.zeros(shape, dtype=bool)
+        level = np.zeros(shape)
+        for body in self._bodies.values():
+            r_win, c_win, xs, ys = self._cell_window(body)
+            if xs.size == 0 or ys.size == 0:
+                continue
+            lo, hi = self.chords(body, xs, ys)
+            head = heads[r_win, c_win]
+            h = np.where(hi > lo, np.clip(np.minimum(head, hi) - lo, 0.0, None), 0.0)
+            # A cell is held where the body reaches below the still level (as Mueller-Fischer measure the
+            # displacement), so that a wave's trough does not release cells under a floating body; the first
+            # body to hold a cell keeps it.
+            mine = (hi > lo) & (lo < reference) & (h > 0.0) & ~lids[r_win, c_win] & surface.wet[r_win, c_win]
+            lids[r_win, c_win] |= mine
+            # Its water: below the body where it floats; over a submerged part the still level less the chord
+            # (not the head: a level that followed the head would feed the spill back into the head).
+            own = np.where(head > hi, reference - (hi - lo), lo)
+            level[r_win, c_win] = np.where(mine, own, level[r_win, c_win])
+        free = surface.wet & ~lids
+        if not free.any():
+            return   # the bodies cover the whole pool: nowhere for their water to go; leave it as it is
+        if spread:
+            surface.hold(lids, level)
+        else:
+            targets, weights = spill_targets(lids, surface.wet)
+            orphans = lids & (weights.sum(axis=-1) == 0.0)     # no free cell in its row or column: the nearest
+            if orphans.any():
+                rows, cols = scipy.ndimage.distance_transform_edt(~free, return_distances=False,
+                                                                  return_indices=True)
+                targets[orphans, 0, 0], targets[orphans, 0, 1] = rows[orphans], cols[orphans]
+                weights[orphans, 0] = 1.0
+            surface.hold(lids, level, targets, weights)
+        self._lids = lids
 
     # --- dynamics ---------------------------------------------------------------------------------------
 
-    def _advance_body(self, body: RigidBody):
-        """One step of one body; returns the new (position, velocity) without changing the body."""
+    def _advance_body(self, body: RigidBody, water):
+        """One step of one body against the water sampled under its mesh vertices at the step's start (the same
+        heights for its sub-steps); returns the new state (position, velocity, orientation, angular velocity, the
+        water's vertical velocity) without changing the body."""
         dt = self.time_step
-        fp = self.footprint(body)
-        res2 = fp.cell ** 2
-        water, water_w, water_vel = self._water(fp)
-        m = body.mass
+        height, water_vel, spill, columns = water
+        vertices, triangles = body.mesh
         pos = body.position.copy()
         vel = body.velocity.copy()
-        hx, hy, hz = body.half_extent
-        cell_area = fp.weight * res2
-        # Hydrostatic stiffness bound k <= rho g (footprint area): sub-step if omega dt is too large.
-        omega = math.sqrt(WATER_DENSITY * GRAVITY * max(float(cell_area.sum()), 1e-12) / m)
-        n_sub = min(MAX_SUBSTEPS, max(1, int(math.ceil(omega * dt / MAX_OMEGA_DT))))
+        q = body.orientation.copy()
+        omega = body.angular_velocity.copy()
+        m = body.mass
+        inertia = body.inertia
+        hydro = body.hydro
+        rho, g = WATER_DENSITY, GRAVITY
+        # Hydrostatic frequency bound (the body's largest cross-section at the waterline) for the sub-steps.
+        half = np.sort(np.asarray(body.half_extent))
+        plane = 4.0 * half[1] * half[2]
+        stiff = max(rho * g * plane / m, rho * g * plane * half[2] ** 2 / float(inertia.min()))
+        n_sub = min(MAX_SUBSTEPS, max(1, int(math.ceil(math.sqrt(stiff) * dt / MAX_OMEGA_DT))))
         h_dt = dt / n_sub
+        wet = np.isfinite(height)
+        water_w = float(np.mean(water_vel[wet, 2])) if wet.any() else 0.0
+        water_acc = (water_w - body.water_velocity) / dt
+        waterplane = np.zeros(3)
         for _ in range(n_sub):
-            sub = self.submerged_heights(body, fp, water, pos[2])
-            volume = float(sub.sum()) * res2
-            wet = sub > 0.0
-            wet_area = float(cell_area[wet].sum())
-            # Waterplane: the columns the surface crosses (a submerged body has none, and no heave stiffness).
-            _, height = self._column_extent(body, fp, pos[2])
-            waterplane = float(cell_area[wet & (sub < height * fp.weight * (1.0 - 1e-9))].sum())
-            # Water velocity: the submerged-volume-weighted mean over the footprint.
-            water_vel_mean = np.zeros(3)
-            if volume > 0.0:
-                if water_vel is None:
-                    water_vel_mean[2] = float((water_w * sub).sum()) * res2 / volume
-                else:
-                    water_vel_mean = (water_vel * sub.reshape(-1, 1)).sum(axis=0) * res2 / volume
-                # The surface's vertical velocity falls to 0 at the floor: linearly in shallow water (the
-                # height field's model). At the body's centre depth it is the surface value times this factor.
-                if math.isfinite(self.floor):
-                    water_vel_mean[2] *= min(1.0, max(0.0, (pos[2] - self.floor) / -self.floor))
-            rel = vel - water_vel_mean
-            frontal = np.array([volume / (2 * hx), volume / (2 * hy), wet_area])
-            if body.shape == "sphere":
-                frontal[:2] = volume / body.volume * math.pi * hx * hx
-            quad = 0.5 * WATER_DENSITY * self.drag_coefficient * frontal * np.abs(rel)
-            lin = np.zeros(3)
-            lin[2] = 2.0 * self.heave_damping_ratio * math.sqrt(WATER_DENSITY * GRAVITY * waterplane * m)
-            damping = quad + lin
-            force = np.array([0.0, 0.0, WATER_DENSITY * GRAVITY * volume - m * GRAVITY])
-            # Drag -C (v - v_w) implicit in v: unconditionally stable however light the body.
-            vel = (vel + h_dt * (force + damping * water_vel_mean) / m) / (1.0 + h_dt * damping / m)
-            pos = pos + h_dt * vel
+            rot = quaternion_matrix(q)
+            points = pos + vertices @ rot.T
+            depth = height - points[:, 2]
             if self.coupled:
-                self._stop_at_walls(pos, vel, hx, hy)
-            if pos[2] - hz < self.floor:   # resting contact with the floor
-                pos[2] = self.floor + hz
-                vel[2] = max(vel[2], 0.0)
-        if not (np.isfinite(pos).all() and np.isfinite(vel).all()):
+                # In the pool the pressure is summed over the columns that hold the water, so that the exchange
+                # stays energy-consistent (docstring: the columns leave out the side walls' horizontal pressure).
+                xs, ys, area, column_head = columns
+                zeros = np.zeros(column_head.shape)
+                loads = _column_loads(body.kind, body.params, rot, pos, vel, omega, xs, ys, column_head, zeros,
+                                      zeros, np.zeros(zeros.shape + (3,)), area, 0.0, 1.0, 1.0,
+                                      np.empty(zeros.shape))
+                pressure = np.zeros(7)
+                pressure[2:5] = loads[2:5]
+                pressure[6] = loads[6]
+                waterplane = loads[7:10]
+            else:
+                pressure = mesh_pressure(points, triangles, depth, pos[0], pos[1], pos[2])
+            drag = mesh_drag(points, triangles, depth, water_vel, pos[0], pos[1], pos[2], vel, omega,
+                             self.drag_coefficient, rho)
+            volume = max(float(pressure[6]), 0.0)
+            force = rho * g * pressure[0:3] + drag[0:3]
+            torque = rho * g * pressure[3:6] + drag[3:6]
+            force[2] -= m * g
+            # radiation (Morison form, relative to the water), scaled with the wetted share of the body
+            fill = 0.0 if hydro.reference_volume <= 0.0 else min(1.0, volume / (FULL_ADDED_MASS_FRACTION *
+                                                                                hydro.reference_volume))
+            added = hydro.added_mass * fill
+            radiation = hydro.damping * fill if self.radiation and not self.coupled else np.zeros(3)
+            force[2] += added[0] * water_acc + radiation[0] * (water_w - vel[2])
+            # The pool's exchange at its midpoint: this step's spill raises the heads by spill / (rho g dA) per
+            # metre sunk and the held levels follow the bottom; half of both acts within the step (implicit: a
+            # body moving down dz pays exactly the potential energy of the water it lifts).
+            exchange = 0.5 * h_dt * (spill + rho * g * waterplane) if self.coupled else np.zeros(3)
+            force[2] -= spill[0] * (pos[2] - body.position[2]) + exchange[0] * vel[2]
+            damping = drag[6:9] + np.array([0.0, 0.0, radiation[0] + exchange[0]])
+            inertial = np.array([m, m, m + added[0]])
+            vel = vel + h_dt * force / (inertial + h_dt * damping)
+            # rotation in the body frame: (I + A) dw/dt = T - w x I w - D w
+            omega_b = rot.T @ omega
+            torque_b = rot.T @ torque
+            exchange_b = rot.T @ np.diag([exchange[1], exchange[2], 0.0]) @ rot
+            torque_b -= exchange_b @ omega_b
+            torque_b[0] -= radiation[1] * omega_b[0]
+            torque_b[1] -= radiation[2] * omega_b[1]
+            rot_damping = np.diag(rot.T @ np.diag(drag[9:12]) @ rot + exchange_b) + np.array([radiation[1],
+                                                                                              radiation[2], 0.0])
+            rot_inertia = inertia + np.array([added[1], added[2], 0.0])
+            spin = inertia * omega_b
+            gyro = np.array([omega_b[1] * spin[2] - omega_b[2] * spin[1], omega_b[2] * spin[0] - omega_b[0] * spin[2],
+                             omega_b[0] * spin[1] - omega_b[1] * spin[0]])
+            omega_b = omega_b + h_dt * (torque_b - gyro) / (rot_inertia + h_dt * rot_damping)
+            omega = rot @ omega_b
+            pos = pos + h_dt * vel
+            q = rotate_quaternion(q, omega, h_dt)
+            if self.coupled or math.isfinite(self.floor):
+                state = replace(body, position=pos, velocity=vel, orientation=q, angular_velocity=omega)
+                self._boundary_contacts(state)
+                pos, vel, q, omega = state.position, state.velocity, state.orientation, state.angular_velocity
+        if not (np.isfinite(pos).all() and np.isfinite(vel).all() and np.isfinite(q).all()
+                and np.isfinite(omega).all()):
             raise ValueError(f"body {body.name!r} blew up (non-finite state); state left unchanged")
-        return pos, vel
+        return pos, vel, q, omega, water_w
 
-    def _stop_at_walls(self, pos: np.ndarray, vel: np.ndarray, hx: float, hy: float) -> None:
-        """A pool's walls stop a body (inelastic contact): its footprint stays inside, the velocity into the wall
-        is zeroed. In place."""
-        (ox, oy), (sx, sy) = self.surface.geometry.origin, self.surface.geometry.size
-        for axis, lo, hi in ((0, ox + hx, ox + sx - hx), (1, oy + hy, oy + sy - hy)):
-            if pos[axis] < lo:
-                pos[axis] = lo
-                vel[axis] = max(vel[axis], 0.0)
-            elif pos[axis] > hi:
-                pos[axis] = hi
-                vel[axis] = min(vel[axis], 0.0)
+    def _boundary_contacts(self, body: RigidBody) -> None:
+        """The floor and a pool's walls (in place)."""
+        if math.isfinite(self.floor):
+            _plane_contact(body, np.array([0.0, 0.0, 1.0]), self.floor)
+        if self.coupled:
+            (ox, oy), (sx, sy) = self.surface.geometry.origin, self.surface.geometry.size
+            for normal, offset in (((1.0, 0.0, 0.0), ox), ((-1.0, 0.0, 0.0), -(ox + sx)),
+                                   ((0.0, 1.0, 0.0), oy), ((0.0, -1.0, 0.0), -(oy + sy))):
+                _plane_contact(body, np.array(normal), offset)
 
-    def _couple(self, body: RigidBody, reference_level: float) -> None:
-        """Pass the change of the body's volume per column below the reference level to the height field."""
-        fp = self.footprint(body)
-        new = self.submerged_heights(body, fp, np.full(fp.weight.shape, reference_level)).astype(np.float32)
-        if body._displaced is None:
-            i0, j0, old = fp.i0, fp.j0, np.zeros((0, 0), np.float32)
-        else:
-            i0, j0, old = body._displaced
-        r0, c0 = min(i0, fp.i0), min(j0, fp.j0)
-        r1 = max(i0 + old.shape[0], fp.i0 + new.shape[0])
-        c1 = max(j0 + old.shape[1], fp.j0 + new.shape[1])
-        delta = np.zeros((r1 - r0, c1 - c0), np.float32)
-        occupied = np.zeros(delta.shape, bool)
-        window = (slice(fp.i0 - r0, fp.i0 - r0 + new.shape[0]), slice(fp.j0 - c0, fp.j0 - c0 + new.shape[1]))
-        delta[window] += new
-        occupied[window] |= new > 0
-        if old.size:
-            previous = (slice(i0 - r0, i0 - r0 + old.shape[0]), slice(j0 - c0, j0 - c0 + old.shape[1]))
-            delta[previous] -= old
-            occupied[previous] |= old > 0
-        if delta.size and occupied.any():
-            self.surface.apply_volume_change(delta, (r0, c0), occupied)
-        body._displaced = (fp.i0, fp.j0, new)
+    def _body_contacts(self) -> None:
+        """Contacts between bodies (broad phase: bounding spheres)."""
+        bodies = list(self._bodies.values())
+        if len(bodies) < 2:
+            return
+        centres = np.array([b.position for b in bodies])
+        radii = np.array([b.bounding_radius for b in bodies])
+        d2 = ((centres[:, None, :] - centres[None, :, :]) ** 2).sum(-1)
+        close = np.argwhere(np.triu(d2 < (radii[:, None] + radii[None, :]) ** 2, 1))
+        for a, b in close:
+            _pair_contact(bodies[a], bodies[b])
+        for body in bodies:   # a body pushed by another stays off the floor and inside the walls
+            self._boundary_contacts(body)
 
     def step(self, n: int = 1) -> None:
         """n steps of bodies (and, on a HeightField, of the water between them)."""
         if isinstance(n, bool) or int(n) != n or not (0 <= n <= MAX_STEPS_PER_CALL):
             raise ValueError(f"n must be an integer in [0, {MAX_STEPS_PER_CALL}], got {n}")
         for _ in range(int(n)):
-            updates = {body_id: self._advance_body(body) for body_id, body in self._bodies.items()}
-            for body_id, (pos, vel) in updates.items():
-                body = self._bodies[body_id]
-                body.position, body.velocity = pos, vel
+            heads = None
+            if self._bodies:
+                ids = list(self._bodies)
+                bodies = [self._bodies[i] for i in ids]
                 if self.coupled:
-                    self._couple(body, self.surface.mean_level)
+                    heads, spill_map = self._pool_heads()
+                    waters = self._pool_water(bodies, heads, spill_map)
+                else:
+                    waters = self._ocean_water(bodies)
+                updates = [self._advance_body(body, water) for body, water in zip(bodies, waters)]
+                for body_id, (pos, vel, q, omega, water_w) in zip(ids, updates):
+                    body = self._bodies[body_id]
+                    body.position, body.velocity, body.orientation, body.angular_velocity = pos, vel, q, omega
+                    body.water_velocity = water_w
+                self._body_contacts()
             if self.coupled:
+                if self._bodies or self._lids.any():
+                    self._hold(heads=heads if self._bodies else None)
                 self.surface.step(1)
             self._steps += 1
             self._t = max(self._t, self._steps * self.time_step)
@@ -429,27 +934,31 @@ class BodySystem:
     def displaced_below(self, body: RigidBody, level_surface: WaterSurface) -> tuple[int, int, np.ndarray]:
         """(row, col, heights): the body's volume per column of the surface's own cells (m of water column)
         below ``level_surface`` (sampled at the bodies' time): what a ripple layer over a procedural ocean is
-        coupled with, the ocean itself being the still level (as the pool's mean level is for a pool). Computed on
-        the body's fine footprint and summed into the surface's cells, so bodies smaller than a cell count too."""
-        fp = self.footprint(body)
-        shape = (fp.ys.size, fp.xs.size)
-        if shape[0] == 0 or shape[1] == 0:
-            return 0, 0, np.zeros((0, 0))
-        gx, gy = np.meshgrid(fp.xs, fp.ys)
+        coupled with, the ocean itself being the still level (as a pool's head is for a pool). Computed on the
+        body's fine footprint and summed into the surface's cells, so bodies smaller than a cell count too."""
+        xs, ys, area = self._window(body)
+        shape = (ys.size, xs.size)
+        gx, gy = np.meshgrid(xs, ys)
         level = level_surface.sample(gx, gy, self._surface_time_origin + self._t).z.reshape(shape)
-        fine = self.submerged_heights(body, fp, level) * (fp.cell / self.surface.geometry.resolution) ** 2
+        lo, hi = self.chords(body, xs, ys)
+        share = area / self.surface.geometry.resolution ** 2
+        fine = np.clip(np.minimum(level, hi) - lo, 0.0, None) * (hi > lo) * share
         geometry = self.surface.geometry
-        rows = np.floor((fp.ys - geometry.origin[1]) / geometry.resolution).astype(np.int64)
-        cols = np.floor((fp.xs - geometry.origin[0]) / geometry.resolution).astype(np.int64)
+        rows = np.floor((ys - geometry.origin[1]) / geometry.resolution).astype(np.int64)
+        cols = np.floor((xs - geometry.origin[0]) / geometry.resolution).astype(np.int64)
         out = np.zeros((rows.max() - rows.min() + 1, cols.max() - cols.min() + 1))
         np.add.at(out, ((rows - rows.min())[:, None], (cols - cols.min())[None, :]), fine)
         return int(rows.min()), int(cols.min()), out
 
     def submerged_volume(self, body_id: int) -> float:
-        """The body's submerged volume (m^3) in the current water."""
+        """The body's submerged volume (m^3) in the current water (on a pool: below the head it is pushed by)."""
         if body_id not in self._bodies:
             raise ValueError(f"no body with id {body_id}")
         body = self._bodies[body_id]
-        fp = self.footprint(body)
-        water, _, _ = self._water(fp)
-        return float(self.submerged_heights(body, fp, water).sum()) * fp.cell ** 2
+        if self.coupled:
+            heads, _ = self._pool_heads()
+            height = self._pool_water([body], heads)[0][0]
+        else:
+            height = self._ocean_water([body])[0][0]
+        points = body.position + body.mesh[0] @ body.rotation.T
+        return float(mesh_pressure(points, body.mesh[1], height - points[:, 2], *map(float, body.position))[6])

@@ -14,6 +14,9 @@ spectral D derivatives were tried and rejected: J off by 0.17 and normals by 0.0
 grid's Nyquist wavenumber.
 A second, lazily computed batch gives the linear orbital velocity of the surface particles:
 u_h = sum w coth(kh) k^ g, u_z = sum -i w g with g = h0 e^{-iwt} - conj(h0(-k)) e^{iwt}.
+With deterministic amplitudes the waves along k and -k have different (jittered) frequencies w_a, w_b: the bin then
+evolves as e^{-i d t} (h0 e^{-i wm t} + conj(h0(-k)) e^{i wm t}), wm = (w_a + w_b)/2, d = (w_a - w_b)/2, one more
+sincos per bin (the same P, M form rotated), and the velocity is e^{-i d t} (wm g + d h).
 """
 from __future__ import annotations
 
@@ -27,7 +30,15 @@ from water_sim.surfaces._fastmath import sincos
 from water_sim.surfaces.base import PatchGeometry, SurfaceGrid, validate_time
 from water_sim.surfaces.dispersion import angular_frequency, check_depth, orbit_ratio
 from water_sim.surfaces.interpolation import bspline_transfer, interpolate_bspline, invert_spline_sheet
-from water_sim.surfaces.lattice import check_patch, lattice_gaussian_pairs, lattice_indices, lattice_variances
+from water_sim.surfaces.lattice import (
+    check_amplitudes,
+    check_patch,
+    frequency_wavenumbers,
+    lattice_gaussian_pairs,
+    lattice_indices,
+    lattice_phases,
+    lattice_variances,
+)
 from water_sim.surfaces.procedural import (
     NEWTON_ITERATIONS,
     NEWTON_TOLERANCE,
@@ -84,9 +95,10 @@ class PackedInverseFFT:
         return self.planes
 
 
-def _evolve_spectrum(p, m, omega, kx, ky, t, out):
-    """h = P cos(wt) - i M sin(wt) with P = A + B, M = A - B (A = h0(k), B = conj h0(-k)), then the packed planes
-    (PACKED_LAYOUT) (F_a + i F_b) h into out (4, N, 2N) float32 (complex planes as interleaved re, im):
+def _evolve_spectrum(p, m, omega, delta, detuned, kx, ky, t, out):
+    """h = P cos(wt) - i M sin(wt) with P = A + B, M = A - B (A = h0(k), B = conj h0(-k)), times e^{-i delta t}
+    when ``detuned``, then the packed planes (PACKED_LAYOUT) (F_a + i F_b) h into out (4, N, 2N) float32 (complex
+    planes as interleaved re, im):
     (h, D_x): 1 - k^x;  (D_y, h_x): -kx + i k^y;  (h_y, D_xx): i (ky - kx k^x);  (D_yy, D_xy): -(ky + i kx) k^y.
     One output row per inner loop: loops writing several arrays at once did not vectorise (2.9x slower)."""
     rows = p.shape[0]
@@ -104,6 +116,13 @@ def _evolve_spectrum(p, m, omega, kx, ky, t, out):
             hr[j] = p_row[2 * j] * c + m_row[2 * j + 1] * s
             hi[j] = p_row[2 * j + 1] * c - m_row[2 * j] * s
             inv_k[j] = np.float32(1.0) / math.sqrt(kx[j] * kx[j] + kyi * kyi + np.float32(1e-30))
+        if detuned:
+            d_row = delta[i]
+            for j in range(cols):
+                s, c = sincos(d_row[j] * t)
+                re = hr[j] * c + hi[j] * s
+                hi[j] = hi[j] * c - hr[j] * s
+                hr[j] = re
         o = out[0, i]
         for j in range(cols):
             f = np.float32(1.0) - kx[j] * inv_k[j]
@@ -129,15 +148,38 @@ def _evolve_spectrum(p, m, omega, kx, ky, t, out):
             o[2 * j + 1] = fr * hi[j] + fi * hr[j]
 
 
-def _evolve_velocity(p, m, omega, coth_kh, kx, ky, t, out):
+def _evolve_velocity(p, m, omega, delta, detuned, coth_kh, kx, ky, t, out):
     """g = M cos(wt) - i P sin(wt); planes (u_x + i u_y) = w coth(kh) (k^x + i k^y) g and u_z = -i w g into out
-    (2, N, 2N) float32."""
+    (2, N, 2N) float32. ``detuned``: w g is replaced by e^{-i delta t} (w g + delta h), h = P cos(wt) - i M sin(wt)
+    (each wave's own frequency times its own term)."""
     rows = p.shape[0]
     cols = p.shape[1] // 2
     for i in nb.prange(rows):
         gr = np.empty(cols, np.float32)
         gi = np.empty(cols, np.float32)
         kyi = ky[i]
+        if detuned:   # gr, gi carry the frequency factor: q = e^{-i delta t} (w g + delta h)
+            for j in range(cols):
+                s, c = sincos(omega[i, j] * t)
+                w = np.float32(omega[i, j])
+                d = np.float32(delta[i, j])
+                qr = w * (m[i, 2 * j] * c + p[i, 2 * j + 1] * s) + d * (p[i, 2 * j] * c + m[i, 2 * j + 1] * s)
+                qi = w * (m[i, 2 * j + 1] * c - p[i, 2 * j] * s) + d * (p[i, 2 * j + 1] * c - m[i, 2 * j] * s)
+                s, c = sincos(delta[i, j] * t)
+                gr[j] = qr * c + qi * s
+                gi[j] = qi * c - qr * s
+            o = out[0, i]
+            for j in range(cols):
+                scale = coth_kh[i, j] / math.sqrt(kx[j] * kx[j] + kyi * kyi + np.float32(1e-30))
+                fr = scale * kx[j]
+                fi = scale * kyi
+                o[2 * j] = fr * gr[j] - fi * gi[j]
+                o[2 * j + 1] = fr * gi[j] + fi * gr[j]
+            o = out[1, i]
+            for j in range(cols):
+                o[2 * j] = gi[j]
+                o[2 * j + 1] = -gr[j]
+            continue
         for j in range(cols):
             s, c = sincos(omega[i, j] * t)
             gr[j] = m[i, 2 * j] * c + p[i, 2 * j + 1] * s
@@ -166,7 +208,8 @@ class SpectralGrid:
     optionally scaled per wavenumber (the B-spline prefilter), with its frame buffers."""
 
     def __init__(self, h0: np.ndarray, m: int, patch_size: float, first_node: tuple[float, float], depth: float,
-                 surface_tension: float, threads: int, scale: np.ndarray | None = None):
+                 surface_tension: float, threads: int, scale: np.ndarray | None = None,
+                 dispersion_k: np.ndarray | None = None):
         n = h0.shape[0]
         idx_n = lattice_indices(n)
         idx = lattice_indices(m)
@@ -186,7 +229,17 @@ class SpectralGrid:
         self.p = np.ascontiguousarray((a + b).astype(np.complex64)).view(np.float32)
         self.m = np.ascontiguousarray((a - b).astype(np.complex64)).view(np.float32)
         k = np.hypot(kx, ky)
-        self.omega = angular_frequency(k, depth, surface_tension)
+        if dispersion_k is None:
+            self.omega = angular_frequency(k, depth, surface_tension)
+            self.delta = np.zeros((1, 1))
+        else:   # the wave along k has w_a(k), the one along -k w_a(-k): their mean and half difference
+            k_wave = k.copy()
+            k_wave[np.ix_(rows, rows)] = dispersion_k
+            w_a = angular_frequency(k_wave, depth, surface_tension)
+            w_b = w_a[minus][:, minus]
+            self.omega = 0.5 * (w_a + w_b)
+            self.delta = 0.5 * (w_a - w_b)
+        self.detuned = dispersion_k is not None
         self.coth_kh = orbit_ratio(k, depth).astype(np.float32)
         self.kx = (idx * dk).astype(np.float32)
         self.ky = (idx * dk).astype(np.float32)
@@ -206,8 +259,8 @@ class SpectralGrid:
         """The packed fields (PACKED_LAYOUT) at time t, (4, M, M) complex64, in a buffer reused by the next
         call."""
         if self._fields_time != t:
-            _EVOLVE_SPECTRUM[self.parallel](self.p, self.m, self.omega, self.kx, self.ky, t,
-                                            self._fft.planes.view(np.float32))
+            _EVOLVE_SPECTRUM[self.parallel](self.p, self.m, self.omega, self.delta, self.detuned, self.kx, self.ky,
+                                            t, self._fft.planes.view(np.float32))
             self._fft.execute()
             self._fields_time = t
         return self._fft.planes
@@ -217,8 +270,8 @@ class SpectralGrid:
         if self._velocity_fft is None:
             self._velocity_fft = PackedInverseFFT(VELOCITY_PLANES, self.size, self._threads)
         if self._velocity_time != t:
-            _EVOLVE_VELOCITY[self.parallel](self.p, self.m, self.omega, self.coth_kh, self.kx, self.ky, t,
-                                            self._velocity_fft.planes.view(np.float32))
+            _EVOLVE_VELOCITY[self.parallel](self.p, self.m, self.omega, self.delta, self.detuned, self.coth_kh,
+                                            self.kx, self.ky, t, self._velocity_fft.planes.view(np.float32))
             self._velocity_fft.execute()
             self._velocity_time = t
         return self._velocity_fft.planes
@@ -236,8 +289,14 @@ def sampling_factor(n: int) -> float:
 class FFTOcean(ProceduralSurface):
     """Tessendorf FFT ocean patch of ``grid_size`` N nodes and ``patch_size`` L metres per side.
 
-    Amplitudes h0(k) = (xi_r + i xi_i) sqrt(F(k) dk^2) / 2 from the sea state's directional density F, so the field
-    variance is sum F dk^2 = m0 (docs/references.md, section FFT ocean); xi are seeded per wavenumber (lattice.py).
+    Amplitudes h0(k) = (xi_r + i xi_i) sqrt(F(k) dk^2) / 2 from the sea state's directional density F, so the
+    expected field variance is sum F dk^2 = m0 (docs/references.md, section FFT ocean); xi are seeded per
+    wavenumber (lattice.py). ``amplitudes="deterministic"``: h0(k) = sqrt(F dk^2 / 2) e^{i phi}, phi seeded per
+    wavenumber, so every lattice wave has the amplitude sqrt(2 F dk^2) and the variance is m0 for every seed; each
+    wave also gets its own frequency (``lattice.frequency_wavenumbers``, within a quarter lattice spacing of the
+    dispersion relation's), so that at a fixed point too the variance tends to m0 over time (Rayleigh amplitudes,
+    and waves sharing a frequency, freeze each point's variance at a random value). ``wave_omega`` holds each
+    bin's frequency.
 
     ``grid`` evaluates the spectrum exactly at the N x N nodes. ``sample`` reads a second evaluation on a grid
     refined 1.5x by zero padding (the same band-limited field), stored as cubic B-spline coefficients (the prefilter
@@ -248,16 +307,22 @@ class FFTOcean(ProceduralSurface):
 
     def __init__(self, sea_state: SeaState | None = None, grid_size: int = 256, patch_size: float = 256.0,
                  choppiness: float = 1.0, seed: int = 0, origin: tuple[float, float] | None = None,
-                 surface_tension: float = 0.0, threads: int | None = None):
+                 surface_tension: float = 0.0, threads: int | None = None, amplitudes: str = "rayleigh"):
         sea_state = SeaState() if sea_state is None else sea_state
         n, patch_size = check_patch(grid_size, patch_size)
         variance = lattice_variances(sea_state, n, patch_size)
         idx = lattice_indices(n)
-        xi_r, xi_i = lattice_gaussian_pairs(seed, idx[None, :], idx[:, None])
-        h0 = (xi_r + 1j * xi_i) * np.sqrt(variance) / 2.0
+        dispersion_k = None
+        if check_amplitudes(amplitudes) == "rayleigh":
+            xi_r, xi_i = lattice_gaussian_pairs(seed, idx[None, :], idx[:, None])
+            h0 = (xi_r + 1j * xi_i) * np.sqrt(variance) / 2.0
+        else:
+            h0 = np.sqrt(variance / 2.0) * np.exp(1j * lattice_phases(seed, idx[None, :], idx[:, None]))
+            dispersion_k = frequency_wavenumbers(seed, idx[None, :], idx[:, None], 2.0 * math.pi / patch_size)
         self.sea_state = sea_state
         self.seed = int(seed)
-        self._setup(h0, patch_size, sea_state.depth, choppiness, origin, surface_tension, threads)
+        self.amplitudes = amplitudes
+        self._setup(h0, patch_size, sea_state.depth, choppiness, origin, surface_tension, threads, dispersion_k)
 
     @classmethod
     def from_amplitudes(cls, h0: np.ndarray, patch_size: float, depth: float = math.inf, choppiness: float = 1.0,
@@ -268,13 +333,14 @@ class FFTOcean(ProceduralSurface):
         ocean = cls.__new__(cls)
         ocean.sea_state = None
         ocean.seed = None
+        ocean.amplitudes = None
         h0 = np.array(h0, dtype=np.complex128)
         if h0.ndim != 2 or h0.shape[0] != h0.shape[1] or not np.isfinite(h0).all():
             raise ValueError("h0 must be a finite square complex array")
         ocean._setup(h0, patch_size, depth, choppiness, origin, surface_tension, threads)
         return ocean
 
-    def _setup(self, h0, patch_size, depth, choppiness, origin, surface_tension, threads):
+    def _setup(self, h0, patch_size, depth, choppiness, origin, surface_tension, threads, dispersion_k=None):
         n, patch_size = check_patch(h0.shape[0], patch_size)
         self.depth = check_depth(depth)
         self.choppiness = self._check_choppiness(choppiness)
@@ -293,9 +359,13 @@ class FFTOcean(ProceduralSurface):
         h0[:, nyquist] = 0.0
         h0[0, 0] = 0.0
         self.h0 = h0
+        k = np.hypot(*np.meshgrid(idx * (2.0 * math.pi / patch_size), idx * (2.0 * math.pi / patch_size)))
+        # The frequency of the wave h0(k) e^{i (k.x - w t)} of each bin, (N, N) numpy FFT order [ky, kx].
+        self.wave_omega = angular_frequency(k if dispersion_k is None else dispersion_k, self.depth, surface_tension)
         threads = default_fft_threads(n) if threads is None else int(threads)
         first = (origin[0] + 0.5 * resolution, origin[1] + 0.5 * resolution)
-        self._values = SpectralGrid(h0, n, patch_size, first, self.depth, surface_tension, threads)
+        self._values = SpectralGrid(h0, n, patch_size, first, self.depth, surface_tension, threads,
+                                    dispersion_k=dispersion_k)
         m = int(round(n * sampling_factor(n)))
         self._sampling_resolution = patch_size / m
         # Every other N-grid node is a node of the sampling grid too (1.5x), where sample() equals grid() (the
@@ -303,6 +373,7 @@ class FFTOcean(ProceduralSurface):
         self._sampling_first_node = first
         self._sampling_args = (h0, m, patch_size, self._sampling_first_node, self.depth, surface_tension,
                                default_fft_threads(m) if threads is None else threads)
+        self._dispersion_k = dispersion_k
         self._sampling = None   # built on the first sample() call
 
     @staticmethod
@@ -337,7 +408,8 @@ class FFTOcean(ProceduralSurface):
             m = self._sampling_args[1]
             kappa = 2.0 * math.pi * lattice_indices(m) / m
             prefilter = 1.0 / bspline_transfer(kappa)
-            self._sampling = SpectralGrid(*self._sampling_args, scale=prefilter[None, :] * prefilter[:, None])
+            self._sampling = SpectralGrid(*self._sampling_args, scale=prefilter[None, :] * prefilter[:, None],
+                                          dispersion_k=self._dispersion_k)
         return self._sampling
 
     def _grid_coordinates(self, x0, y0):

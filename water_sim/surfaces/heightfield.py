@@ -481,6 +481,46 @@ class HeightField(WaterSurface):
         return int(_couple(self._u, self._wet32, np.ascontiguousarray(delta),
                            np.ascontiguousarray(foot, dtype=np.uint8), i0, j0))
 
+    def hold(self, lids: np.ndarray, level: np.ndarray, targets: np.ndarray | None = None,
+             weights: np.ndarray | None = None) -> None:
+        """Floating bodies hold water down (BodySystem, docs/references.md, section Floating bodies): the cells
+        ``lids`` (bool, the grid's shape) are set to ``level`` (their own water column under a body) and the
+        volume each one gains or loses comes from (goes to) its spill cells: ``targets`` (ny, nx, K, 2) rows and
+        cols with ``weights`` (ny, nx, K) summing to 1, read where ``lids`` (None: spread evenly over all free
+        water, which makes no waves); volume conserved. Until the next call the held cells are walls: no
+        flux crosses their faces and their velocity is 0. Call with an all-False ``lids`` to release all."""
+        lids = np.asarray(lids, dtype=bool)
+        if lids.shape != self.geometry.shape:
+            raise ValueError(f"lids must have the grid's shape {self.geometry.shape}, got {lids.shape}")
+        lids = lids & self.wet
+        u = self._u[1:-1, 1:-1]
+        rows, cols = np.nonzero(lids)
+        if rows.size:
+            target = np.asarray(level, dtype=np.float64)[rows, cols]
+            if not np.isfinite(target).all():
+                raise ValueError("held levels must be finite")
+            gained = u[rows, cols].astype(np.float64) - target
+            u[rows, cols] = target.astype(np.float32)
+            # A held cell's water stops; its rate of volume change goes where its volume goes, so that sum(v),
+            # the rate of change of the total volume, stays 0 (zeroing it alone drains or fills the pool).
+            stopped = self._v[rows, cols].astype(np.float64)
+            self._v[rows, cols] = 0.0
+            free = self.wet & ~lids
+            if targets is None:
+                u[free] += np.float32(gained.sum() / max(int(free.sum()), 1))
+                self._v[free] += np.float32(stopped.sum() / max(int(free.sum()), 1))
+            else:
+                t = np.asarray(targets)[rows, cols]          # (n, K, 2)
+                w = np.asarray(weights)[rows, cols]          # (n, K)
+                where = (t[..., 0].ravel(), t[..., 1].ravel())
+                np.add.at(u, where, (gained[:, None] * w).ravel().astype(np.float32))
+                np.add.at(self._v, where, (stopped[:, None] * w).ravel().astype(np.float32))
+        free = self.wet & ~lids
+        self._wx[:, 1:-1] = free[:, 1:] & free[:, :-1]
+        self._wy[1:-1, :] = free[1:, :] & free[:-1, :]
+        self._uniform = bool(self.wet.all()) and not rows.size
+        self._resync_sums()
+
     # --- queries ----------------------------------------------------------------------------------------
 
     def total_volume(self) -> float:

@@ -23,9 +23,9 @@ def _normals_and_jacobian(lam, dxx, dyy, dxy, hx, hy):
     return normal, jac
 
 
-def _spectrum_at(h0: np.ndarray, patch_size: float, t: float, depth: float):
-    """h(k, t) = h0 e^{-iwt} + conj(h0(-k)) e^{iwt} (k = 0 and Nyquist removed), kx, ky, |k| and the unit
-    vectors, full (N, N) numpy FFT order."""
+def _spectrum_at(h0: np.ndarray, patch_size: float, t: float, depth: float, wave_omega=None):
+    """h(k, t) = h0 e^{-iwt} + conj(h0(-k)) e^{iw(-k)t} (k = 0 and Nyquist removed), kx, ky, |k| and the unit
+    vectors, full (N, N) numpy FFT order. ``wave_omega``: the frequency of each bin's wave (default: w(|k|))."""
     n = h0.shape[0]
     dk = 2.0 * math.pi / patch_size
     idx = lattice_indices(n)
@@ -37,15 +37,15 @@ def _spectrum_at(h0: np.ndarray, patch_size: float, t: float, depth: float):
     h0[:, nyquist] = 0.0
     h0[0, 0] = 0.0
     minus = (-np.arange(n)) % n
-    omega = angular_frequency(k, depth)
-    h = h0 * np.exp(-1j * omega * t) + np.conj(h0[minus][:, minus]) * np.exp(1j * omega * t)
+    omega = angular_frequency(k, depth) if wave_omega is None else np.asarray(wave_omega, dtype=float)
+    h = h0 * np.exp(-1j * omega * t) + np.conj(h0[minus][:, minus]) * np.exp(1j * omega[minus][:, minus] * t)
     unit_x = np.divide(kx, k, out=np.zeros_like(k), where=k > 0)
     unit_y = np.divide(ky, k, out=np.zeros_like(k), where=k > 0)
     return h, kx, ky, unit_x, unit_y
 
 
 def fft_ocean_frame(h0: np.ndarray, patch_size: float, t: float, choppiness: float, depth: float = math.inf,
-                    origin: tuple[float, float] | None = None) -> dict[str, np.ndarray]:
+                    origin: tuple[float, float] | None = None, wave_omega=None) -> dict[str, np.ndarray]:
     """One FFT ocean frame as in Tessendorf (2001): height, displacement, slopes, normals, Jacobian (all spectral,
     one real inverse FFT per field).
 
@@ -55,7 +55,7 @@ def fft_ocean_frame(h0: np.ndarray, patch_size: float, t: float, choppiness: flo
     res = patch_size / n
     if origin is None:
         origin = (-0.5 * patch_size, -0.5 * patch_size)
-    h, kx, ky, unit_x, unit_y = _spectrum_at(h0, patch_size, t, depth)
+    h, kx, ky, unit_x, unit_y = _spectrum_at(h0, patch_size, t, depth, wave_omega)
     x_first, y_first = origin[0] + 0.5 * res, origin[1] + 0.5 * res
     h = h * np.exp(1j * (kx * x_first + ky * y_first))
 
@@ -83,9 +83,9 @@ def fft_ocean_frame(h0: np.ndarray, patch_size: float, t: float, choppiness: flo
     return out
 
 
-def fft_ocean_point(h0: np.ndarray, patch_size: float, x, y, t: float, depth: float = math.inf):
+def fft_ocean_point(h0: np.ndarray, patch_size: float, x, y, t: float, depth: float = math.inf, wave_omega=None):
     """eta and the displacement D at arbitrary points by the direct spectral sum (O(N^2) per point)."""
-    h, kx, ky, unit_x, unit_y = (a.ravel() for a in _spectrum_at(h0, patch_size, t, depth))
+    h, kx, ky, unit_x, unit_y = (a.ravel() for a in _spectrum_at(h0, patch_size, t, depth, wave_omega))
     phase = np.exp(1j * (np.outer(np.atleast_1d(x), kx) + np.outer(np.atleast_1d(y), ky)))
     eta = (phase @ h).real
     disp_x = (phase @ (1j * unit_x * h)).real

@@ -3,12 +3,13 @@
 Layout (``blueprint``): three 3D views (ocean, pool, SPH tank), the height and caustics images, plots. What is
 logged once, as static data: mesh topology (triangle indices), the floors' vertex positions, body shapes, the tank,
 plot styles. Per frame, on the ``sim_time`` timeline: surface vertex positions, normals and Fresnel-shaded packed
-colours, the floors' caustics colours, body transforms, particle positions and colours, images, scalars.
+colours, the floors' caustics colours, body transforms (translation and rotation), the caustics meshes on the
+bodies' tops, particle positions and colours, images, scalars.
 
 Entity paths (a contract, README): world/ocean/surface, world/pool/surface (Mesh3D), world/floor/ocean,
 world/floor/pool (caustics-lit floors, Mesh3D), world/sph/particles (Points3D), world/sph/tank,
-world/bodies/<name> (and world/bodies/<name>/caustics on a submerged box's top), images/<water>/height,
-images/<water>/caustics, plots/probes/*, plots/timing/*, plots/sph/*.
+world/bodies/<name> (and world/bodies/<name>/caustics on a submerged box's or standing cylinder's top),
+images/<water>/height, images/<water>/caustics, plots/probes/*, plots/timing/*, plots/sph/*.
 
 Sinks are always bounded: a file, a gRPC server with a memory limit (oldest data dropped), or a viewer to connect
 to; never ``spawn`` and never a recording without a sink.
@@ -29,6 +30,7 @@ import rerun.blueprint as rrb
 from water_sim.constants import WATER_REFRACTIVE_INDEX
 from water_sim.optics.fresnel import reflectance
 from water_sim.scene import BodyView, CameraFrame, Caustics, SceneFrame
+from water_sim.surfaces.body_shapes import SHAPES, quaternion_matrix
 
 APPLICATION_ID = "water_sim"
 MODES = ("save", "serve", "connect")
@@ -139,6 +141,37 @@ def _receiver_vertices(c: Caustics, z_offset: float = 0.0) -> np.ndarray:
                                 dtype=np.float32)
 
 
+TOP_FACE_OFFSET = 0.002
+"""m: a body's caustics mesh floats this far above its top face (drawn over it, not into it)."""
+
+
+def top_face_mesh(body: BodyView) -> tuple[np.ndarray, np.ndarray]:
+    """(vertices (n, 3) float32 in the body's frame, triangles (m, 3) uint32) of the caustics on the body's top face:
+    the slice's bin centres (world, axis-aligned over the body's bounding box) dropped vertically onto the plane of
+    its upward face (the box's face whose normal is nearest +z, a standing cylinder's cap), TOP_FACE_OFFSET above
+    it, and the slice's grid triangles whose three corners lie on the face (for an upright body, whose slice is over
+    its top face, those of every bin centre within the face)."""
+    c = body.caustics
+    rot = quaternion_matrix(body.orientation)
+    half = SHAPES[body.shape].half_extent(np.asarray(body.size, np.float64))
+    k = 0 if body.shape == "cylinder" else int(np.argmax(np.abs(rot[2])))
+    up = 1.0 if rot[2, k] >= 0.0 else -1.0
+    normal = up * rot[:, k]                                # world normal of the top face, n . (p - centre) = h_k
+    xc, yc = c.receiver.cell_centres()
+    gx, gy = np.meshgrid(xc - body.position[0], yc - body.position[1])
+    gz = (half[k] - normal[0] * gx - normal[1] * gy) / max(normal[2], 1e-9)
+    local = np.stack([gx.ravel(), gy.ravel(), gz.ravel()], 1) @ rot   # R^T (p - centre), row vectors
+    local[:, k] = up * (half[k] + TOP_FACE_OFFSET)                    # on the face's plane, exactly
+    others = [j for j in range(3) if j != k]
+    if body.shape == "cylinder":
+        on = np.hypot(local[:, 1], local[:, 2]) <= half[1] * (1.0 + 1e-9)
+    else:
+        on = np.all(np.abs(local[:, others]) <= half[others] * (1.0 + 1e-9), axis=1)
+    rows, cols = c.receiver.shape
+    triangles = grid_triangles(rows, cols)
+    return np.ascontiguousarray(local, dtype=np.float32), np.ascontiguousarray(triangles[on[triangles].all(1)])
+
+
 _FLOOR_RGB = _FLOOR[None, :] * np.clip(np.linspace(0.0, IRRADIANCE_MAX, 256)[:, None] * 0.45 + 0.1, 0, 1.15) * \
     np.array([0.85, 0.95, 1.0])
 
@@ -207,6 +240,7 @@ class RerunScene:
         self.rec = recording
         self.time_origin = time_origin
         self._static_done: set[str] = set()
+        self._lit_tops: set[str] = set()   # bodies' caustics entities showing now
         self.log_ms: list[float] = []
         self._eyes = None
         self._groups: dict[str, list[str]] = {}   # grouped plot entity -> its series, fixed at the first frame
@@ -344,20 +378,27 @@ class RerunScene:
                 r = body.size[0]
                 self.rec.log(path, rr.Ellipsoids3D(half_sizes=[[r, r, r]], colors=[colour], fill_mode="solid"),
                              static=True)
+            elif body.shape == "cylinder":   # Rerun's cylinders lie along z: turned onto the body's x
+                self.rec.log(path, rr.Cylinders3D(lengths=[body.size[1]], radii=[body.size[0]],
+                                                  rotation_axis_angles=[rr.RotationAxisAngle(axis=(0.0, 1.0, 0.0),
+                                                                                             degrees=90.0)],
+                                                  colors=[colour], fill_mode="solid"), static=True)
             else:
                 self.rec.log(path, rr.Boxes3D(half_sizes=[[0.5 * s for s in body.size]], colors=[colour],
                                               fill_mode="solid"), static=True)
-        self.rec.log(path, rr.Transform3D(translation=body.position))
+        self.rec.log(path, rr.Transform3D(translation=body.position, quaternion=rr.Quaternion(xyzw=body.orientation)))
+        cpath = f"{path}/caustics"
         if body.caustics is not None:
-            cpath = f"{path}/caustics"
-            if self._static(cpath):
-                # the top-face receiver in the body's frame (it moves with the body's transform), 2 mm above it
-                local = _receiver_vertices(body.caustics, z_offset=0.002) - np.asarray(body.position, np.float32)
-                rows, cols = body.caustics.receiver.shape
-                self.rec.log(cpath, rr.Mesh3D.from_fields(vertex_positions=local,
-                                                          triangle_indices=grid_triangles(rows, cols)), static=True)
-            self.rec.log(cpath, rr.Mesh3D.from_fields(vertex_colors=floor_colours(body.caustics.irradiance,
-                                                                                 body.caustics.transmission)))
+            # the top-face receiver in the body's frame (it moves with the body's transform), 2 mm above the face;
+            # per frame, since the slice (over the body's world bounding box) turns with the body
+            local, triangles = top_face_mesh(body)
+            self.rec.log(cpath, rr.Mesh3D.from_fields(
+                vertex_positions=local, triangle_indices=triangles,
+                vertex_colors=floor_colours(body.caustics.irradiance, body.caustics.transmission)))
+            self._lit_tops.add(cpath)
+        elif cpath in self._lit_tops:   # surfaced or tipped over: its top's caustics go
+            self.rec.log(cpath, rr.Clear(recursive=False))
+            self._lit_tops.discard(cpath)
 
     def _camera(self, view: CameraFrame) -> None:
         """The underwater camera: its pose and pinhole (the 3D views draw its frustum) and its image."""
