@@ -64,17 +64,19 @@ def test_dense_body_sinks_and_rests_on_the_floor():
     system = BodySystem(hf)
     box = system.spawn("box", (0.3, 0.3, 0.3), 2000.0, (3.0, 3.0, -0.3))
     vz = [0.0]
-    for _ in range(15):
-        system.step(1)
+    per_body_step = round(system.body_step / hf.time_step)   # the bodies step every few water steps
+    for _ in range(8):                                         # 0.33 s: 0.21 m of the 0.55 m fall
+        system.step(per_body_step)
         vz.append(system.bodies[box].velocity[2])
     expected = -GRAVITY * (2000.0 - 1000.0) / (2000.0 + 0.5 * 1000.0)
-    assert vz[1] / hf.time_step == pytest.approx(expected, rel=0.01)
-    accel = np.diff(vz) / hf.time_step
+    assert vz[1] / system.body_step == pytest.approx(expected, rel=0.01)
+    accel = np.diff(vz) / system.body_step
     assert np.all(accel < 0.0) and np.all(accel >= expected * 1.01)
     system.advance_to(5.0)
     body = system.bodies[box]
-    # resting: the contact holds it at the floor (the position correction leaves mm/s of jitter)
-    assert body.bottom == pytest.approx(-1.0, abs=1e-6) and abs(body.velocity[2]) < 0.02
+    # resting: the contact holds it at the floor; its velocity is at most one body step's acceleration
+    # (the contact stops the approach, the next sub-step's gravity starts it again)
+    assert body.bottom == pytest.approx(-1.0, abs=1e-6) and abs(body.velocity[2]) <= abs(expected) * system.body_step
 
 
 def test_dropped_body_splashes_and_the_coupling_conserves_volume():

@@ -30,7 +30,7 @@ OCEAN = "ocean"
 POOL = "pool"
 SPH = "sph"
 POOL_BOUNDARIES = ("reflect", "absorb")
-OCEAN_BODY_STEP = 0.01
+OCEAN_BODY_STEP = 0.05
 """s: step of the bodies floating on the ocean."""
 MAX_CLOCK_JUMP = 5.0
 """s: a clock step forward larger than this (or than three tick periods, at low publish rates) between two ticks

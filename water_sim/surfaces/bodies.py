@@ -75,6 +75,10 @@ MAX_SUBSTEPS = 64
 FOOTPRINT_COLUMNS = 10
 """Columns across the body's middle extent (a hull's beam) on a surface without its own columns: a rectangle's
 waterplane inertia (its roll stiffness) then errs by 1 / 10^2 = 1%, its roll period by 0.5%."""
+MESH_EDGES_ACROSS = 6
+"""Mesh edges across a body's beam (and no longer than the surface's cells): the pressure on a flat face is exact
+at any subdivision, so this only sets how finely a wave is sampled over the body and how round a sphere is
+(its mesh is scaled to its exact volume); 6 across holds the capytaine checks (test_marine_bodies)."""
 MIN_BODY_SIZE = 0.01
 """m: the smallest radius or edge. Below about a centimetre surface tension (capillary length of water 2.7 mm),
 which this hydrostatic model leaves out, carries a body; and its mass (rho V) would go to zero."""
@@ -93,6 +97,14 @@ FULL_ADDED_MASS_FRACTION = 0.5
 """Added mass is the table's while the body has at least this fraction of its resting submerged volume in the
 water, and falls linearly to 0 out of it (a body in the air moves no water)."""
 
+RING_WIDTH = 2
+"""Cells of free water around a body's held cells that its spill spreads over evenly and whose mean head it feels
+(Mueller-Fischer's ring, two cells wide: a single row of nearest cells took a dropped body's whole volume change
+into one cell and drove it dry)."""
+POOL_BODY_EVERY = 2
+"""Bodies in a pool step every this many water steps (~50 Hz at the default pool; their own sub-steps where their
+frequency needs it): the bodies' Python-level work, not the water's 0.02 ms step, is what a pool with bodies
+costs. The held cells stay walls in between, so the exchange stays energy-consistent (test_marine_bodies)."""
 HEAD_TIME_OFFSET = -0.5
 """The head a body feels is the pool's level half a step back, u - dt v / 2: the leapfrog's velocity v lives
 half a step after u, and only at u's midpoint is the exchange of a spilled volume energy-consistent (measured:
@@ -291,84 +303,6 @@ def _normal(kind, p, rot, c, point):
     return n / norm
 
 
-def spill_targets(blocked: np.ndarray, wet: np.ndarray):
-    """_spill_targets on the bounding box of the blocked cells grown by one cell (exact: outside it every cell is
-    free), returned for the whole grid."""
-    ny, nx = blocked.shape
-    targets = np.zeros((ny, nx, 4, 2), np.int64)
-    weights = np.zeros((ny, nx, 4))
-    rows = np.flatnonzero(blocked.any(axis=1))
-    cols = np.flatnonzero(blocked.any(axis=0))
-    if rows.size == 0:
-        return targets, weights
-    r0, r1 = max(rows[0] - 1, 0), min(rows[-1] + 2, ny)
-    c0, c1 = max(cols[0] - 1, 0), min(cols[-1] + 2, nx)
-    t, w = _spill_targets(np.ascontiguousarray(blocked[r0:r1, c0:c1]), np.ascontiguousarray(wet[r0:r1, c0:c1]))
-    t[..., 0] += r0
-    t[..., 1] += c0
-    targets[r0:r1, c0:c1] = t
-    weights[r0:r1, c0:c1] = w
-    return targets, weights
-
-
-@nb.njit(**_JIT)
-def _spill_targets(blocked, wet):
-    """For every blocked (held) cell the free water cells its volume goes to and comes from: the nearest free cell
-    along its row and column (left, right, down, up), the nearest of those sharing equally (so that a footprint
-    symmetric about the grid spills symmetrically; a nearest-cell transform breaks its ties one way and tilts a
-    floating box). targets (ny, nx, 4, 2) rows/cols, weights (ny, nx, 4); a cell with no free cell in its row or
-    column gets none (weights 0)."""
-    ny, nx = blocked.shape
-    targets = np.zeros((ny, nx, 4, 2), np.int64)
-    weights = np.zeros((ny, nx, 4))
-    dist = np.full((ny, nx, 4), np.inf)
-    for i in range(ny):
-        last = -1
-        for j in range(nx):
-            if not blocked[i, j]:
-                last = j if wet[i, j] else -1
-            elif last >= 0:
-                dist[i, j, 0] = j - last
-                targets[i, j, 0, 0], targets[i, j, 0, 1] = i, last
-        last = -1
-        for j in range(nx - 1, -1, -1):
-            if not blocked[i, j]:
-                last = j if wet[i, j] else -1
-            elif last >= 0:
-                dist[i, j, 1] = last - j
-                targets[i, j, 1, 0], targets[i, j, 1, 1] = i, last
-    for j in range(nx):
-        last = -1
-        for i in range(ny):
-            if not blocked[i, j]:
-                last = i if wet[i, j] else -1
-            elif last >= 0:
-                dist[i, j, 2] = i - last
-                targets[i, j, 2, 0], targets[i, j, 2, 1] = last, j
-        last = -1
-        for i in range(ny - 1, -1, -1):
-            if not blocked[i, j]:
-                last = i if wet[i, j] else -1
-            elif last >= 0:
-                dist[i, j, 3] = last - i
-                targets[i, j, 3, 0], targets[i, j, 3, 1] = last, j
-    for i in range(ny):
-        for j in range(nx):
-            if not blocked[i, j]:
-                continue
-            best = min(min(dist[i, j, 0], dist[i, j, 1]), min(dist[i, j, 2], dist[i, j, 3]))
-            if best == np.inf:
-                continue
-            n = 0
-            for k in range(4):
-                if dist[i, j, k] == best:
-                    n += 1
-            for k in range(4):
-                if dist[i, j, k] == best:
-                    weights[i, j, k] = 1.0 / n
-    return targets, weights
-
-
 # --- contacts -----------------------------------------------------------------------------------------------------
 
 @lru_cache(maxsize=256)
@@ -450,6 +384,25 @@ def _plane_contact(body: RigidBody, normal: np.ndarray, offset: float) -> None:
         _resolve(body, None, point, normal, depth)
 
 
+def _penetration(a: RigidBody, b: RigidBody) -> float:
+    """How deep a and b overlap (m; 0 when apart): bounding spheres, then the sphere-sphere distance or the
+    deepest contact point of one inside the other."""
+    gap = float(np.linalg.norm(a.position - b.position))
+    if gap >= a.bounding_radius + b.bounding_radius:
+        return 0.0
+    if a.kind == SPHERE and b.kind == SPHERE:
+        return max(0.0, float(a.size[0] + b.size[0]) - gap)
+    depth = 0.0
+    for inner, outer in ((a, b), (b, a)):
+        if inner.kind == SPHERE:
+            local = outer.rotation.T @ (inner.position - outer.position)
+            depth = max(depth, float(inner.size[0]) - signed_distance(outer.kind, outer.params, *local))
+        else:
+            depth = max(depth, _deepest_point(outer.kind, outer.params, outer.rotation, outer.position,
+                                              _world_points(inner))[0])
+    return depth
+
+
 def _pair_contact(a: RigidBody, b: RigidBody) -> None:
     """Contact of two bodies: the deepest contact point of one inside the other (a sphere: its centre's distance)."""
     if a.kind == SPHERE and b.kind == SPHERE:
@@ -510,6 +463,7 @@ class BodySystem:
         if not (math.isfinite(drag_coefficient) and drag_coefficient >= 0.0):
             raise ValueError(f"drag_coefficient must be finite and >= 0, got {drag_coefficient}")
         self.time_step = dt
+        self.body_step = POOL_BODY_EVERY * dt if self.coupled else dt
         self.floor = -depth
         self.drag_coefficient = drag_coefficient
         self.radiation = bool(radiation)
@@ -522,6 +476,7 @@ class BodySystem:
         self._surface_time_origin = validate_time(surface_time_origin)
         if self.coupled:
             self._lids = np.zeros(surface.geometry.shape, dtype=bool)
+            self._owner = np.zeros(surface.geometry.shape, dtype=np.int64)   # the body id holding each cell
 
     # --- bodies ---------------------------------------------------------------------------------------
 
@@ -583,9 +538,15 @@ class BodySystem:
             raise ValueError(f"body centre ({position[0]}, {position[1]}) lies outside the pool")
         if body.bottom < self.floor:
             raise ValueError(f"body bottom {body.bottom} m lies below the floor {self.floor} m")
+        for other_id, other in self._bodies.items():
+            if _penetration(body, other) > 0.0:
+                raise ValueError(f"body would overlap body {other_id} ({other.name!r}) at "
+                                 f"{np.round(other.position, 3).tolist()}; spawn it elsewhere")
         key = (shape, tuple(float(s) for s in size), density)
         body.hydro = _coefficients(*key)
-        body.mesh = _mesh(shape, tuple(float(s) for s in size), self._footprint_cell(body))
+        beam = float(np.sort(2.0 * cls.half_extent(size))[1])
+        body.mesh = _mesh(shape, tuple(float(s) for s in size), min(self.surface.geometry.resolution,
+                                                                    beam / MESH_EDGES_ACROSS))
         body_id = next(self._ids)
         self._bodies[body_id] = body
         if self.coupled:
@@ -595,13 +556,16 @@ class BodySystem:
         return body_id
 
     def remove(self, body_id: int) -> RigidBody:
-        """Remove a body; returns it. Its cells are released: the hole it held open refills by itself through the
-        wave equation (the coupling only ever moved water)."""
+        """Remove a body; returns it. Its cells are released and their water set to the still level, the volume
+        taken evenly from the rest of the pool (volume conserved, no waves)."""
         if body_id not in self._bodies:
             raise ValueError(f"no body with id {body_id}")
         body = self._bodies.pop(body_id)
         if self.coupled:
+            released = self._owner == body_id
             self._hold()
+            # the water closes over where it was (the inverse of spawning in place): no hole, no waves
+            self.surface.fill(released & ~self._lids, self.surface.mean_level, keep=self._lids)
         return body
 
     # --- geometry ---------------------------------------------------------------------------------------
@@ -665,21 +629,45 @@ class BodySystem:
             out.append((s.z[part], s.velocity[part], np.zeros(3), None))
         return out
 
+    def _rings(self, lids: np.ndarray):
+        """Per body (its id): its held cells and the free water cells around them (RING_WIDTH cells, 8-connected),
+        as index arrays (rows, cols, ring rows, ring cols)."""
+        surface = self.surface
+        free = surface.wet & ~lids
+        out = {}
+        for body_id, body in self._bodies.items():
+            r_win, c_win, xs, ys = self._cell_window(body)
+            r0, r1 = max(r_win.start - RING_WIDTH, 0), min(r_win.stop + RING_WIDTH, lids.shape[0])
+            c0, c1 = max(c_win.start - RING_WIDTH, 0), min(c_win.stop + RING_WIDTH, lids.shape[1])
+            mine = np.zeros((r1 - r0, c1 - c0), dtype=bool)
+            inner = (slice(r_win.start - r0, r_win.stop - r0), slice(c_win.start - c0, c_win.stop - c0))
+            mine[inner] = self._owner[r_win, c_win] == body_id
+            if not mine.any():
+                continue
+            ring = scipy.ndimage.binary_dilation(mine, np.ones((3, 3), bool), iterations=RING_WIDTH)
+            ring &= free[r0:r1, c0:c1]
+            if not ring.any():
+                continue
+            hr, hc = np.nonzero(mine)
+            rr, rc = np.nonzero(ring)
+            out[body_id] = (hr + r0, hc + c0, rr + r0, rc + c0)
+        return out
+
     def _pool_heads(self):
-        """The head (m) the water pushes with at every cell: its own where it is free, the mean of its spill
-        targets' (_spill_targets) where a body holds it; and the targets with their weights. The head is the
-        level half a step back (HEAD_TIME_OFFSET)."""
+        """The head (m) the water pushes with at every cell: its own where it is free; where a body holds it, the
+        mean over that body's ring of free water (_rings). The head is the level half a step back
+        (HEAD_TIME_OFFSET). Returns (heads, rings)."""
         v = self.surface.velocity.astype(np.float64)
         u = self.surface.height.astype(np.float64) + HEAD_TIME_OFFSET * self.surface.time_step * v
         if not self._lids.any():
             return u, None
-        targets, weights = spill_targets(self._lids, self.surface.wet)
+        rings = self._rings(self._lids)
         heads = u.copy()
-        held = self._lids
-        heads[held] = (weights * u[targets[..., 0], targets[..., 1]]).sum(axis=-1)[held]
-        return heads, (targets, weights)
+        for hr, hc, rr, rc in rings.values():
+            heads[hr, hc] = u[rr, rc].mean()
+        return heads, rings
 
-    def _pool_water(self, bodies, heads, spill_map=None):
+    def _pool_water(self, bodies, heads, spill_map=None, ids=None):
         """Per body: (head, water velocity) under its mesh vertices (bilinear in the cells), the spill stiffness
         of heave, roll and pitch, and its columns (the pool's cells under it) with their heads. The spill
         stiffness, rho g dA sum_k (sum_{i -> k} w_ik l_i)^2 over the free cells k the held cells i under the body
@@ -690,7 +678,8 @@ class BodySystem:
         geometry = self.surface.geometry
         (ox, oy), res = geometry.origin, geometry.resolution
         ny, nx = geometry.shape
-        for body in bodies:
+        for n, body in enumerate(bodies):
+            body_id = None if ids is None else ids[n]
             points = body.position + body.mesh[0] @ body.rotation.T
             fx = np.clip((points[:, 0] - ox) / res - 0.5, 0.0, nx - 1.0)
             fy = np.clip((points[:, 1] - oy) / res - 0.5, 0.0, ny - 1.0)
@@ -700,18 +689,15 @@ class BodySystem:
             vel = np.zeros((len(points), 3))
             r_win, c_win, xs, ys = self._cell_window(body)
             spill = np.zeros(3)
-            if spill_map is not None:
-                targets, weights = spill_map
-                held = self._lids[r_win, c_win]
-                if held.any():
-                    t = targets[r_win, c_win][held]            # (n, 4, 2)
-                    w = weights[r_win, c_win][held]            # (n, 4)
-                    flat = (t[..., 0] * nx + t[..., 1]).ravel()
-                    dx = np.zeros(held.shape) + (xs - body.position[0])[None, :]
-                    dy = np.zeros(held.shape) + (ys - body.position[1])[:, None]
-                    for k, lever in enumerate((np.ones(int(held.sum())), dy[held], dx[held])):
-                        sums = np.bincount(flat, weights=(w * lever[:, None]).ravel())
-                        spill[k] = WATER_DENSITY * GRAVITY * res * res * float((sums ** 2).sum())
+            ring = None if spill_map is None else spill_map.get(body_id)
+            if ring is not None:
+                # this step's spill spreads evenly over the ring: per metre sunk the ring rises by
+                # N_held / N_ring, and a turn moves sum(lever) dA, about 0
+                hr, hc, rr, rc = ring
+                levers = (np.ones(hr.size), oy + (hr + 0.5) * res - body.position[1],
+                          ox + (hc + 0.5) * res - body.position[0])
+                for k, lever in enumerate(levers):
+                    spill[k] = WATER_DENSITY * GRAVITY * res * res * float(lever.sum()) ** 2 / rr.size
             out.append((head, vel, spill, (xs, ys, res * res, heads[r_win, c_win])))
         return out
 
@@ -727,8 +713,10 @@ class BodySystem:
         shape = surface.geometry.shape
         reference = surface.mean_level
         lids = np.zeros(shape, dtype=bool)
+        owner = np.zeros(shape, dtype=np.int64)
         level = np.zeros(shape)
-        for body in self._bodies.values():
+        shown = np.zeros(shape)
+        for body_id, body in self._bodies.items():
             r_win, c_win, xs, ys = self._cell_window(body)
             if xs.size == 0 or ys.size == 0:
                 continue
@@ -740,24 +728,31 @@ class BodySystem:
             # body to hold a cell keeps it.
             mine = (hi > lo) & (lo < reference) & (h > 0.0) & ~lids[r_win, c_win] & surface.wet[r_win, c_win]
             lids[r_win, c_win] |= mine
+            owner[r_win, c_win] = np.where(mine, body_id, owner[r_win, c_win])
             # Its water: below the body where it floats; over a submerged part the still level less the chord
             # (not the head: a level that followed the head would feed the spill back into the head).
             own = np.where(head > hi, reference - (hi - lo), lo)
             level[r_win, c_win] = np.where(mine, own, level[r_win, c_win])
+            # what the water's surface is there: the head over a submerged part, the body's bottom where it floats
+            shown[r_win, c_win] = np.where(mine, np.where(head > hi, head, lo), shown[r_win, c_win])
         free = surface.wet & ~lids
         if not free.any():
             return   # the bodies cover the whole pool: nowhere for their water to go; leave it as it is
+        self._owner = owner
         if spread:
-            surface.hold(lids, level)
+            surface.hold(lids, level, shown=shown)
         else:
-            targets, weights = spill_targets(lids, surface.wet)
-            orphans = lids & (weights.sum(axis=-1) == 0.0)     # no free cell in its row or column: the nearest
+            rings = self._rings(lids)
+            groups = [(hr, hc, rr, rc) for hr, hc, rr, rc in rings.values()]
+            covered = np.zeros(shape, dtype=bool)
+            for hr, hc, _, _ in groups:
+                covered[hr, hc] = True
+            orphans = lids & ~covered          # held cells of a body with no free water around: spread evenly
             if orphans.any():
-                rows, cols = scipy.ndimage.distance_transform_edt(~free, return_distances=False,
-                                                                  return_indices=True)
-                targets[orphans, 0, 0], targets[orphans, 0, 1] = rows[orphans], cols[orphans]
-                weights[orphans, 0] = 1.0
-            surface.hold(lids, level, targets, weights)
+                fr, fc = np.nonzero(free)
+                orr, orc = np.nonzero(orphans)
+                groups.append((orr, orc, fr, fc))
+            surface.hold(lids, level, groups=groups, shown=shown)
         self._lids = lids
 
     # --- dynamics ---------------------------------------------------------------------------------------
@@ -766,7 +761,7 @@ class BodySystem:
         """One step of one body against the water sampled under its mesh vertices at the step's start (the same
         heights for its sub-steps); returns the new state (position, velocity, orientation, angular velocity, the
         water's vertical velocity) without changing the body."""
-        dt = self.time_step
+        dt = self.body_step
         height, water_vel, spill, columns = water
         vertices, triangles = body.mesh
         pos = body.position.copy()
@@ -881,12 +876,13 @@ class BodySystem:
             raise ValueError(f"n must be an integer in [0, {MAX_STEPS_PER_CALL}], got {n}")
         for _ in range(int(n)):
             heads = None
-            if self._bodies:
+            body_turn = not self.coupled or self._steps % POOL_BODY_EVERY == 0
+            if self._bodies and body_turn:
                 ids = list(self._bodies)
                 bodies = [self._bodies[i] for i in ids]
                 if self.coupled:
                     heads, spill_map = self._pool_heads()
-                    waters = self._pool_water(bodies, heads, spill_map)
+                    waters = self._pool_water(bodies, heads, spill_map, ids)
                 else:
                     waters = self._ocean_water(bodies)
                 updates = [self._advance_body(body, water) for body, water in zip(bodies, waters)]
@@ -896,7 +892,7 @@ class BodySystem:
                     body.water_velocity = water_w
                 self._body_contacts()
             if self.coupled:
-                if self._bodies or self._lids.any():
+                if body_turn and (self._bodies or self._lids.any()):
                     self._hold(heads=heads if self._bodies else None)
                 self.surface.step(1)
             self._steps += 1

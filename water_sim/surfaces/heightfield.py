@@ -326,6 +326,15 @@ class HeightField(WaterSurface):
         self._wet_cells = np.flatnonzero(wet).astype(np.int64)
         self._steps = 0
         self._t = 0.0
+        self._shown = None        # the surface reported over held cells (hold), None: u itself
+        self._shown_mask = None
+
+    def _surface(self) -> np.ndarray:
+        """The water surface to report: u, with the held cells' ``shown`` surface (a copy)."""
+        z = self._u[1:-1, 1:-1].copy()
+        if self._shown is not None:
+            z[self._shown_mask] = self._shown[self._shown_mask]
+        return z
 
     # --- state ------------------------------------------------------------------------------------------
 
@@ -481,14 +490,16 @@ class HeightField(WaterSurface):
         return int(_couple(self._u, self._wet32, np.ascontiguousarray(delta),
                            np.ascontiguousarray(foot, dtype=np.uint8), i0, j0))
 
-    def hold(self, lids: np.ndarray, level: np.ndarray, targets: np.ndarray | None = None,
-             weights: np.ndarray | None = None) -> None:
+    def hold(self, lids: np.ndarray, level: np.ndarray, groups=None, shown: np.ndarray | None = None) -> None:
         """Floating bodies hold water down (BodySystem, docs/references.md, section Floating bodies): the cells
         ``lids`` (bool, the grid's shape) are set to ``level`` (their own water column under a body) and the
-        volume each one gains or loses comes from (goes to) its spill cells: ``targets`` (ny, nx, K, 2) rows and
-        cols with ``weights`` (ny, nx, K) summing to 1, read where ``lids`` (None: spread evenly over all free
-        water, which makes no waves); volume conserved. Until the next call the held cells are walls: no
-        flux crosses their faces and their velocity is 0. Call with an all-False ``lids`` to release all."""
+        volume the held cells of each group gain or lose together comes from (goes to) that group's free cells,
+        evenly: ``groups`` a list of (held rows, held cols, free rows, free cols) index arrays (None: all held
+        cells spill evenly over all free water, which makes no waves); volume conserved. ``shown`` (optional,
+        the grid's shape): the water surface there, what grid/height_map/sample report over a held cell (over a
+        submerged body the water's surface lies above the body, not at its own column's level). Until the next
+        call the held cells are walls: no flux crosses their faces and their velocity is 0 (it goes with the
+        volume). Call with an all-False ``lids`` to release all."""
         lids = np.asarray(lids, dtype=bool)
         if lids.shape != self.geometry.shape:
             raise ValueError(f"lids must have the grid's shape {self.geometry.shape}, got {lids.shape}")
@@ -506,19 +517,43 @@ class HeightField(WaterSurface):
             stopped = self._v[rows, cols].astype(np.float64)
             self._v[rows, cols] = 0.0
             free = self.wet & ~lids
-            if targets is None:
+            if groups is None:
                 u[free] += np.float32(gained.sum() / max(int(free.sum()), 1))
                 self._v[free] += np.float32(stopped.sum() / max(int(free.sum()), 1))
             else:
-                t = np.asarray(targets)[rows, cols]          # (n, K, 2)
-                w = np.asarray(weights)[rows, cols]          # (n, K)
-                where = (t[..., 0].ravel(), t[..., 1].ravel())
-                np.add.at(u, where, (gained[:, None] * w).ravel().astype(np.float32))
-                np.add.at(self._v, where, (stopped[:, None] * w).ravel().astype(np.float32))
+                index = np.full(lids.shape, -1, np.int64)
+                index[rows, cols] = np.arange(rows.size)
+                for hr, hc, fr, fc in groups:
+                    k = index[hr, hc]
+                    k = k[k >= 0]
+                    if k.size == 0 or len(fr) == 0:
+                        continue
+                    np.add.at(u, (fr, fc), np.float32(gained[k].sum() / len(fr)))
+                    np.add.at(self._v, (fr, fc), np.float32(stopped[k].sum() / len(fr)))
+        self._shown = None if shown is None or not rows.size else np.where(
+            lids, np.asarray(shown, dtype=np.float32), 0.0).astype(np.float32)
+        self._shown_mask = lids if self._shown is not None else None
         free = self.wet & ~lids
         self._wx[:, 1:-1] = free[:, 1:] & free[:, :-1]
         self._wy[1:-1, :] = free[1:, :] & free[:-1, :]
         self._uniform = bool(self.wet.all()) and not rows.size
+        self._resync_sums()
+
+    def fill(self, cells: np.ndarray, level: float, keep: np.ndarray | None = None) -> None:
+        """Set the water of ``cells`` (bool, the grid's shape) to ``level`` at rest, taking the volume evenly from
+        the other water cells outside ``keep`` (volume conserved, no waves): a body removed from the pool leaves
+        no hole behind."""
+        cells = np.asarray(cells, dtype=bool) & self.wet
+        if not cells.any():
+            return
+        others = self.wet & ~cells & (True if keep is None else ~np.asarray(keep, dtype=bool))
+        if not others.any():
+            return
+        u = self._u[1:-1, 1:-1]
+        needed = float((level - u[cells].astype(np.float64)).sum())
+        u[cells] = np.float32(level)
+        self._v[cells] = 0.0
+        u[others] -= np.float32(needed / int(others.sum()))
         self._resync_sums()
 
     # --- queries ----------------------------------------------------------------------------------------
@@ -550,7 +585,7 @@ class HeightField(WaterSurface):
         """Advance to t, then the frame: x/y cell centres, z = u, normals from central-difference slopes."""
         t = self._advance_for_query(t)
         res = self.geometry.resolution
-        z = self._u[1:-1, 1:-1].copy()
+        z = self._surface()
         zy, zx = np.gradient(z, res)
         inv = 1.0 / np.sqrt(1.0 + zx * zx + zy * zy)
         xc, yc = self.geometry.cell_centres()
@@ -565,7 +600,7 @@ class HeightField(WaterSurface):
 
     def height_map(self, t: float) -> np.ndarray:
         self._advance_for_query(t)
-        return self._u[1:-1, 1:-1].copy()
+        return self._surface()
 
     def sample(self, x, y, t: float) -> SurfaceSample:
         """Advance to t; bilinear height and vertical velocity, normal from the bilinear gradient. Between the
@@ -591,7 +626,7 @@ class HeightField(WaterSurface):
         j = np.minimum(fx.astype(np.int64), nx - 2)
         i = np.minimum(fy.astype(np.int64), ny - 2)
         tx, ty = fx - j, fy - i
-        u = self._u[1:-1, 1:-1]
+        u = self._u[1:-1, 1:-1] if self._shown is None else self._surface()
         out = []
         for f in (u, self._v):
             f00, f01 = f[i, j].astype(np.float64), f[i, j + 1].astype(np.float64)
