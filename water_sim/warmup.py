@@ -21,6 +21,7 @@ import sys
 import time
 from collections import defaultdict
 from contextlib import contextmanager
+from dataclasses import replace
 
 import numba
 import numpy as np
@@ -33,7 +34,7 @@ from water_sim.particles.fluid import ParticleFluid
 from water_sim.particles.scenes import SCENES, SPHConfig
 from water_sim.particles.solvers import SOLVERS
 from water_sim.scene import TestScene
-from water_sim.surfaces.heightfield import PARALLEL_FROM_CELLS
+from water_sim.surfaces.heightfield import PARALLEL_FROM_CELLS, HeightField
 from water_sim.surfaces.ocean import OCEAN_MODELS, OceanConfig, build_ocean
 from water_sim.surfaces.procedural import PARALLEL_FROM_N
 from water_sim.surfaces.wave_sum import PARALLEL_FROM_POINTS
@@ -92,6 +93,24 @@ def warm_world() -> list:
     return [frame.ocean.grid, frame.pool.grid]
 
 
+def warm_body_contacts() -> None:
+    """The floating bodies' contact kernels (signed distances, deepest point, normals): the scene's bodies may
+    not touch during the warm-up, and a first contact would compile them inside a frame."""
+    from water_sim.surfaces.bodies import BodySystem, _pair_contact, _penetration
+    pool = HeightField(4.0, 4.0, 0.1, 1.0)
+    system = BodySystem(pool)
+    shapes = (("sphere", (0.3,)), ("box", (0.5, 0.4, 0.3)), ("cylinder", (0.2, 0.6)))
+    ids = [system.spawn(shape, size, 500.0, (0.8 + 1.2 * k, 2.0, 0.0)) for k, (shape, size) in enumerate(shapes)]
+    bodies = [system.bodies[i] for i in ids]
+    for a in bodies:
+        for b in bodies:
+            if a is not b:
+                probe = replace(b, position=a.position + 0.1)
+                _penetration(a, probe)
+                _pair_contact(replace(a), probe)
+    system.step(2)
+
+
 def warm_particles(solver: str) -> None:
     for dim in (2, 3):
         small = dict(particle_spacing=0.05, column_width=0.2, column_height=0.2)
@@ -140,6 +159,8 @@ def main() -> int:
                 warm_ocean(model, grid_size)
     with _group("world + test scene"):
         grids = warm_world()
+    with _group("body contacts"):
+        warm_body_contacts()
     for solver in SOLVERS:
         with _group(f"particles {solver}"):
             warm_particles(solver)
