@@ -242,7 +242,6 @@ def _column_loads(kind, p, rot, c, v, w, xs, ys, water, slope_x, slope_y, water_
             fx, fy, fz = -buoyancy * slope_x[i, j], -buoyancy * slope_y[i, j], buoyancy
             rz = lo + 0.5 * h - c[2]
             # vertical drag on the column's bottom face, relative to the water
-            rzb = lo - c[2]
             rel = v[2] + w[0] * ry - w[1] * rx - water_vel[i, j, 2]
             slope = 0.5 * rho * cd * area * abs(rel)
             fd = -slope * rel
@@ -263,7 +262,6 @@ def _column_loads(kind, p, rot, c, v, w, xs, ys, water, slope_x, slope_y, water_
             out[14] += slope
             out[15] += slope * ry * ry
             out[16] += slope * rx * rx
-            _ = rzb
     return out
 
 

@@ -167,6 +167,19 @@ def quaternion_from_euler(roll: float, pitch: float, yaw: float) -> np.ndarray:
 _JIT = dict(cache=True, nogil=True, error_model="numpy")
 
 
+@nb.njit(inline="always", **_JIT)
+def _slab(o, d, h, lo, hi):
+    """(lo, hi) of the line o + t d clipped to the slab |x| <= h; (inf, -inf) where it misses it."""
+    if abs(d) < 1e-12:
+        if abs(o) > h:
+            return np.inf, -np.inf
+        return lo, hi
+    t0, t1 = (-h - o) / d, (h - o) / d
+    if t0 > t1:
+        t0, t1 = t1, t0
+    return max(lo, t0), min(hi, t1)
+
+
 @nb.njit(**_JIT)
 def vertical_chord(kind, p, rot, cx, cy, cz, x, y):
     """(z_low, z_high) where the vertical line through (x, y) crosses the body (world z), or (inf, -inf) where it
@@ -185,15 +198,9 @@ def vertical_chord(kind, p, rot, cx, cy, cz, x, y):
         s = math.sqrt(disc)
         return -b - s, -b + s
     if kind == BOX:
-        for o, d, h in ((ox, dx, p[0]), (oy, dy, p[1]), (oz, dz, p[2])):
-            if abs(d) < 1e-12:
-                if abs(o) > h:
-                    return np.inf, -np.inf
-            else:
-                t0, t1 = (-h - o) / d, (h - o) / d
-                if t0 > t1:
-                    t0, t1 = t1, t0
-                lo, hi = max(lo, t0), min(hi, t1)
+        lo, hi = _slab(ox, dx, p[0], lo, hi)
+        lo, hi = _slab(oy, dy, p[1], lo, hi)
+        lo, hi = _slab(oz, dz, p[2], lo, hi)
         if lo >= hi:
             return np.inf, -np.inf
         return lo, hi
@@ -210,14 +217,7 @@ def vertical_chord(kind, p, rot, cx, cy, cz, x, y):
             return np.inf, -np.inf
         s = math.sqrt(disc)
         lo, hi = (-b - s) / a, (-b + s) / a
-    if abs(dx) < 1e-12:
-        if abs(ox) > p[1]:
-            return np.inf, -np.inf
-    else:
-        t0, t1 = (-p[1] - ox) / dx, (p[1] - ox) / dx
-        if t0 > t1:
-            t0, t1 = t1, t0
-        lo, hi = max(lo, t0), min(hi, t1)
+    lo, hi = _slab(ox, dx, p[1], lo, hi)
     if lo >= hi:
         return np.inf, -np.inf
     return lo, hi
