@@ -177,6 +177,31 @@ def test_volume_change_conserves_volume_and_moves_water_to_the_ring():
     assert hf.apply_volume_change(full) == 5
 
 
+def test_a_disturbance_moves_only_the_water_no_body_holds():
+    """A held cell's level is its body's (hold): a tap over a deep-floating body neither adds to those cells nor is
+    refused for their level (a 0.6 m deep hull column in a 1 m pool is below the +-0.5 m a tap may reach)."""
+    hf = HeightField(5.0, 5.0, 0.05, 1.0)
+    lids = np.zeros(hf.geometry.shape, bool)
+    lids[40:52, 40:52] = True
+    hf.hold(lids, np.full(hf.geometry.shape, -0.6))
+    held_before, free_before = hf.height[lids].copy(), hf.height[~lids].astype(np.float64).sum()
+    v0 = hf.total_volume()
+    hf.disturb(2.3, 2.3, 0.2, 0.05)                          # centred on the held block
+    assert np.array_equal(hf.height[lids], held_before)
+    assert hf.height[~lids].max() > 0.01                     # the free water around it rose
+    # the volume added is the Gaussian's outside the held 0.6 m square it is centred on: 2 pi r^2 s (1 - erf(0.3 /
+    # (r sqrt 2))^2); cell-centre sampling of the 0.2 m Gaussian cut at the square's edges is 0.7 % low with 5 cm
+    # cells (3 % with 10 cm), 2 % leaves room for that
+    added = (hf.height[~lids].astype(np.float64).sum() - free_before) * 0.05 ** 2
+    expected = 2.0 * math.pi * 0.2 ** 2 * 0.05 * (1.0 - math.erf(0.3 / (0.2 * math.sqrt(2.0))) ** 2)
+    assert added == pytest.approx(expected, rel=0.02)
+    assert hf.total_volume() - v0 == pytest.approx(expected, rel=0.02)
+    lids[:] = True
+    hf.hold(lids, np.zeros(hf.geometry.shape))
+    with pytest.raises(ValueError, match="a body covers"):
+        hf.disturb(2.5, 2.5, 0.01, 0.05)
+
+
 def test_bad_inputs_are_refused_and_change_nothing():
     for kwargs in (dict(depth=0.0), dict(depth=math.nan), dict(resolution=-0.1), dict(size_x=math.inf),
                    dict(size_x=500.0, resolution=0.1), dict(damping=-1.0), dict(boundary="periodic"),

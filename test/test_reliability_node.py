@@ -93,7 +93,9 @@ class Running:
         """Alive, publishing at no less than half its rate (or of what it managed before the load), the ocean
         unchanged (when ``probe`` is given)."""
         assert self.node.alive(), self.node.log()[-3000:]
-        measured = self.rate(1.0)
+        # over 3 s, as the baseline: the full scene's frames vary (1 s windows of an unloaded scene node measured
+        # 12 .. 21 Hz on 2 cores), and a 1 s window of one slow patch read as half the rate
+        measured = self.rate(3.0)
         expected = self.expected_hz(rate_hz)
         assert measured >= 0.5 * expected, (f"publishing at {measured} Hz, expected ~{expected}\n"
                                             f"{self.node.log()[-3000:]}")

@@ -130,6 +130,8 @@ def test_queries_against_reconfigure_reset_disturb_and_spawn_in_two_threads():
         thread.join(timeout=30.0)
     assert not errors, errors[:5]
     assert counts["queries"] > 20 and counts["changes"] > 20, counts
-    # the only refusals: the pool is switched off at that moment
-    assert all("unknown surface 'pool'" in r or "no pool" in r or "unknown target 'pool'" in r for r in refusals), \
+    # the only refusals: the pool is switched off at that moment, or the last round's body is still where this
+    # round spawns (bodies stay until a reset; spawning into a body is refused)
+    assert all("unknown surface 'pool'" in r or "no pool" in r or "unknown target 'pool'" in r
+               or "would overlap body" in r for r in refusals), \
         sorted(set(refusals))[:5]

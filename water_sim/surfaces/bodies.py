@@ -38,7 +38,7 @@ from __future__ import annotations
 import itertools
 import math
 from dataclasses import dataclass, field, replace
-from functools import lru_cache
+from functools import cached_property, lru_cache
 
 import numba as nb
 import numpy as np
@@ -115,7 +115,8 @@ by 0.1 J per second at the midpoint)."""
 @dataclass
 class RigidBody:
     """A rigid body of uniform density: ``shape`` in SHAPE_NAMES with its ``size`` (body_shapes), pose (centre of
-    mass, unit quaternion (x, y, z, w) body -> world) and velocities (world frame, angular in rad/s); SI units."""
+    mass, unit quaternion (x, y, z, w) body -> world) and velocities (world frame, angular in rad/s); SI units.
+    Shape, size and density are fixed for a body's life (what follows from them is computed once)."""
     name: str
     shape: str
     size: np.ndarray
@@ -132,23 +133,23 @@ class RigidBody:
     def shape_class(self):
         return SHAPES[self.shape]
 
-    @property
+    @cached_property
     def kind(self) -> int:
         return self.shape_class.kind
 
-    @property
+    @cached_property
     def params(self) -> np.ndarray:
         return shape_params(self.kind, self.size)
 
-    @property
+    @cached_property
     def volume(self) -> float:
         return self.shape_class.volume(self.size)
 
-    @property
+    @cached_property
     def mass(self) -> float:
         return self.density * self.volume
 
-    @property
+    @cached_property
     def inertia(self) -> np.ndarray:
         """Principal moments of inertia about the body's axes (kg m^2)."""
         return self.shape_class.inertia(self.size, self.mass)
@@ -157,7 +158,7 @@ class RigidBody:
     def rotation(self) -> np.ndarray:
         return quaternion_matrix(self.orientation)
 
-    @property
+    @cached_property
     def half_extent(self) -> tuple[float, float, float]:
         """Half extents along the body's own axes (m)."""
         return tuple(float(h) for h in self.shape_class.half_extent(self.size))
@@ -178,12 +179,29 @@ class RigidBody:
     def bottom(self) -> float:
         return float(self.position[2]) - float(self.world_half_extent[2])
 
-    @property
+    @cached_property
     def bounding_radius(self) -> float:
         if self.kind == SPHERE:
             return float(self.size[0])
         return float(np.linalg.norm(self.half_extent)) if self.shape == "box" else \
             math.hypot(float(self.size[0]), 0.5 * float(self.size[1]))
+
+
+def _dilate_square(mask: np.ndarray, width: int) -> np.ndarray:
+    """``mask`` grown by ``width`` cells in the 8-connected sense (a (2 width + 1)^2 square; what width 3 x 3
+    dilations make), separably, nothing beyond the array's edges."""
+    out = mask.copy()
+    for axis in (0, 1):
+        grown = out.copy()
+        n = out.shape[axis]
+        for k in range(1, min(width, n - 1) + 1):
+            lead = [slice(None)] * 2
+            lag = [slice(None)] * 2
+            lead[axis], lag[axis] = slice(k, None), slice(None, n - k)
+            grown[tuple(lead)] |= out[tuple(lag)]
+            grown[tuple(lag)] |= out[tuple(lead)]
+        out = grown
+    return out
 
 
 def _finite_vector(name: str, value, n: int) -> np.ndarray:
@@ -475,6 +493,9 @@ class BodySystem:
         if self.coupled:
             self._lids = np.zeros(surface.geometry.shape, dtype=bool)
             self._owner = np.zeros(surface.geometry.shape, dtype=np.int64)   # the body id holding each cell
+            # Memos of what a body turn asks for more than once (exact: keyed on what the result depends on).
+            self._windows: dict[tuple, tuple] = {}
+            self._held_rings: tuple | None = None   # (lids, the bodies' poses, rings) of the last _hold
 
     # --- bodies ---------------------------------------------------------------------------------------
 
@@ -592,6 +613,15 @@ class BodySystem:
 
     def _cell_window(self, body: RigidBody):
         """(rows, cols, xs, ys): the pool cells under the body's world bounding box (slices) and their centres."""
+        key = (body.position.tobytes(), body.orientation.tobytes(), body.shape, tuple(body.size))
+        window = self._windows.get(key)
+        if window is None:
+            if len(self._windows) > 4 * len(self._bodies) + 16:
+                self._windows.clear()
+            window = self._windows[key] = self._compute_cell_window(body)
+        return window
+
+    def _compute_cell_window(self, body: RigidBody):
         geometry = self.surface.geometry
         (ox, oy), res = geometry.origin, geometry.resolution
         ny, nx = geometry.shape
@@ -600,8 +630,9 @@ class BodySystem:
         j0, j1 = max(int(math.floor((x - ax - ox) / res)), 0), min(int(math.ceil((x + ax - ox) / res)), nx)
         i0, i1 = max(int(math.floor((y - ay - oy) / res)), 0), min(int(math.ceil((y + ay - oy) / res)), ny)
         j1, i1 = max(j1, j0), max(i1, i0)
-        return (slice(i0, i1), slice(j0, j1), ox + (np.arange(j0, j1) + 0.5) * res,
-                oy + (np.arange(i0, i1) + 0.5) * res)
+        xs, ys = ox + (np.arange(j0, j1) + 0.5) * res, oy + (np.arange(i0, i1) + 0.5) * res
+        xs.flags.writeable = ys.flags.writeable = False   # shared by the memo
+        return slice(i0, i1), slice(j0, j1), xs, ys
 
     def chords(self, body: RigidBody, xs: np.ndarray, ys: np.ndarray):
         """(low, high) world z where the vertical lines through the points (xs x ys grid) cross the body (low >=
@@ -627,9 +658,15 @@ class BodySystem:
             out.append((s.z[part], s.velocity[part], np.zeros(3), None))
         return out
 
+    def _poses(self) -> tuple:
+        return tuple((body_id, b.position.tobytes(), b.orientation.tobytes()) for body_id, b in self._bodies.items())
+
     def _rings(self, lids: np.ndarray):
         """Per body (its id): its held cells and the free water cells around them (RING_WIDTH cells, 8-connected),
         as index arrays (rows, cols, ring rows, ring cols)."""
+        memo = self._held_rings
+        if memo is not None and memo[0] is lids and memo[1] == self._poses():
+            return memo[2]   # the bodies have not moved since _hold made them
         surface = self.surface
         free = surface.wet & ~lids
         out = {}
@@ -642,8 +679,7 @@ class BodySystem:
             mine[inner] = self._owner[r_win, c_win] == body_id
             if not mine.any():
                 continue
-            ring = scipy.ndimage.binary_dilation(mine, np.ones((3, 3), bool), iterations=RING_WIDTH)
-            ring &= free[r0:r1, c0:c1]
+            ring = _dilate_square(mine, RING_WIDTH) & free[r0:r1, c0:c1]
             if not ring.any():
                 continue
             hr, hc = np.nonzero(mine)
@@ -737,10 +773,12 @@ class BodySystem:
         if not free.any():
             return   # the bodies cover the whole pool: nowhere for their water to go; leave it as it is
         self._owner = owner
+        self._held_rings = None
         if spread:
             surface.hold(lids, level, shown=shown)
         else:
             rings = self._rings(lids)
+            self._held_rings = (lids, self._poses(), rings)
             groups = [(hr, hc, rr, rc) for hr, hc, rr, rc in rings.values()]
             covered = np.zeros(shape, dtype=bool)
             for hr, hc, _, _ in groups:

@@ -307,6 +307,7 @@ class HeightField(WaterSurface):
         self.wet = wet
         self.wet.flags.writeable = False
         self._wet32 = wet.astype(np.float32)
+        self._free32 = self._wet32   # water not held by a body (hold): what a disturbance moves
         # Face conductances: 1 between two water cells, 0 at walls and obstacles (Neumann).
         wx = np.zeros((ny, nx + 1), np.float32)
         wx[:, 1:nx] = wet[:, 1:] & wet[:, :-1]
@@ -437,7 +438,8 @@ class HeightField(WaterSurface):
         return 0.5 * self.depth
 
     def disturb(self, x: float, y: float, radius: float, strength: float) -> None:
-        """Add the Gaussian bump strength exp(-r^2 / (2 radius^2)) (m, may be negative) to the water cells."""
+        """Add the Gaussian bump strength exp(-r^2 / (2 radius^2)) (m, may be negative) to the free water cells
+        (those no body holds: a held cell's level is its body's, set again at the next hold)."""
         x, y, radius, strength = (float(a) for a in (x, y, radius, strength))
         if not all(math.isfinite(a) for a in (x, y, radius, strength)):
             raise ValueError("disturb arguments must be finite")
@@ -459,11 +461,15 @@ class HeightField(WaterSurface):
         dy = (np.arange(i0, i1) - fy) * res
         bump = strength * np.exp(-(dy[:, None] ** 2 + dx[None, :] ** 2) / (2.0 * radius * radius))
         window = self._u[i0 + 1:i1 + 1, j0 + 1:j1 + 1]
-        after = window + (bump * self._wet32[i0:i1, j0:j1]).astype(np.float32)
+        free = self._free32[i0:i1, j0:j1]
+        after = window + (bump * free).astype(np.float32)
         # What the basin can hold: the surface within half the depth of the still level where it is disturbed, so
         # that the waves it sends out (doubling where they reflect at a wall) leave no column dry (a water depth
         # < 0 has no meaning for the wave equation). Refused, not clipped, so the volume added stays the bump's.
-        low, high = float(after.min()), float(after.max())
+        moved = after[free > 0]
+        if moved.size == 0:
+            raise ValueError(f"a body covers the water around ({x}, {y}); disturb the free water beside it")
+        low, high = float(moved.min()), float(moved.max())
         if low < -self.max_excursion or high > self.max_excursion:
             raise ValueError(f"the disturbance would take the surface to {low:+.3g} .. {high:+.3g} m; it must stay "
                              f"within +-{self.max_excursion:g} m (half the depth) of the still level")
@@ -534,6 +540,7 @@ class HeightField(WaterSurface):
             lids, np.asarray(shown, dtype=np.float32), 0.0).astype(np.float32)
         self._shown_mask = lids if self._shown is not None else None
         free = self.wet & ~lids
+        self._free32 = free.astype(np.float32)
         self._wx[:, 1:-1] = free[:, 1:] & free[:, :-1]
         self._wy[1:-1, :] = free[1:, :] & free[:-1, :]
         self._uniform = bool(self.wet.all()) and not rows.size
