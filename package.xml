@@ -28,7 +28,8 @@
   <!-- pyFFTW has no rosdep key (Debian ships python3-pyfftw, rosdistro does not map it):
        it is pip-only here, see requirements.txt. -->
   <exec_depend>python3-yaml</exec_depend>
-  <!-- rerun-sdk (visualisation) is pip-only as well: requirements.txt. -->
+  <!-- rerun-sdk (visualisation) and pysplashsurf (the particle fluid's 3D surface) are pip-only as well:
+       requirements.txt. -->
 
   <test_depend>python3-pytest</test_depend>
 

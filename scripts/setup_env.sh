@@ -125,7 +125,7 @@ fi
 IFACE_HASH=$( { echo "$REQ_HASH"; find interfaces -type f -not -path '*/build/*' -not -name '*.pyc' \
   -print | LC_ALL=C sort | while IFS= read -r f; do printf '== %s\n' "$f"; cat "$f"; done; } \
   | sha256sum | cut -d' ' -f1)
-if step_done interfaces "$IFACE_HASH" && "$PY" -c 'import water_sim_interfaces.srv' 2>/dev/null; then
+if step_done interfaces "$IFACE_HASH" && "$PY" -c 'import water_sim_interfaces.srv, water_sim_interfaces.msg' 2>/dev/null; then
   log "water_sim_interfaces unchanged"
 else
   log "building + installing interfaces/water_sim_interfaces (scikit-build-core, ~15 s)"
@@ -160,8 +160,9 @@ link_into_venv "$ROOT/package.xml" "$VENV/share/water_sim/package.xml"
 link_into_venv "$ROOT/config" "$VENV/share/water_sim/config"
 
 # --- checks --------------------------------------------------------------------------------------
-"$PY" -c 'import rclpy, numpy, scipy, numba, pyfftw, yaml, rerun
-from water_sim_interfaces.srv import SampleSurface, Disturb, SpawnBody, RemoveBody' \
+"$PY" -c 'import rclpy, numpy, scipy, numba, pyfftw, yaml, rerun, pysplashsurf
+from water_sim_interfaces.srv import SampleSurface, Disturb, SpawnBody, RemoveBody
+from water_sim_interfaces.msg import ParticleSurface' \
   || die "import check failed in $VENV"
 [[ -x $VENV/bin/ocean_node ]] || die "console script $VENV/bin/ocean_node missing after install"
 "${PIP[@]}" check >/dev/null || log "warning: 'pip check' reports conflicts (run: $PY -m pip check)"

@@ -28,3 +28,14 @@ def test_bodies_bench_rows():
     assert set(rows) == {"bodies_ocean", "bodies_pool"}
     for r in rows.values():
         assert r["n"] == 20 and r["median_ms"] > 0 and r["reference_median_ms"] > 0
+
+
+def test_particle_surface_bench_rows():
+    out = subprocess.run([sys.executable, "-m", "water_sim.bench", "particle_surface", "--json", "--repeats", "1",
+                          "--sizes", "2000"], check=True, capture_output=True, text=True, timeout=300).stdout
+    rows = [json.loads(line) for line in out.strip().splitlines()]
+    assert [r["bench"] for r in rows] == ["sph_surface_2d", "sph_surface_3d"]
+    for r in rows:
+        assert r["median_ms"] > 0 and r["reference_median_ms"] > 0 and r["triangles"] > 0
+        # a jittered column's surface encloses its particles' volume within the issue's 3 %
+        assert abs(r["enclosed_error"]) < 0.03, r

@@ -402,10 +402,16 @@ def test_sph_particles_topic_stamps_disturb_and_reset(launch):
     assert reset.success
     count = len(clouds.messages)
     wait_for(client, node, clouds, count + 6, timeout=30)
-    first = messages.cloud_array(clouds.messages[count])
+    # a frame the timer was publishing while the reset ran may still arrive after the answer (in flight, older
+    # stamp); the restarted scene's first state follows it
+    after = clouds.messages[count:]
+    start = next(k for k, m in enumerate(after[:3]) if np.abs(messages.cloud_array(m)["vx"]).max() == 0.0)
+    assert all(messages.seconds_from_stamp(m.header.stamp) < messages.seconds_from_stamp(after[start].header.stamp)
+               for m in after[:start])
+    first = messages.cloud_array(after[start])
     assert first["x"].min() >= 5.0 and first["x"].max() <= 5.25 + 1e-6
     assert np.abs(first["vx"]).max() == 0.0 and np.abs(first["vz"]).max() == 0.0
-    stamps = [messages.seconds_from_stamp(m.header.stamp) for m in clouds.messages[count:]]
+    stamps = [messages.seconds_from_stamp(m.header.stamp) for m in after[start:]]
     assert all(b > a for a, b in zip(stamps, stamps[1:]))
     assert messages.cloud_array(clouds.last)["x"].max() > first["x"].max()   # the column collapses along +x
 

@@ -211,7 +211,7 @@ def test_a_heavy_change_is_refused_with_its_estimate_and_an_allowed_one_can_be_u
     result = n.call(n.set_parameters, SetParameters.Request(parameters=[ros_parameter("ocean.grid_size", 1024)]))
     assert result.results[0].successful, result.results[0].reason
     latencies = []
-    for _ in range(10):
+    for _ in range(30):   # a p95 of 30 calls, not the largest of 10 (one call that waited out a frame)
         start = time.perf_counter()
         n.call(n.get_parameters, GetParameters.Request(names=["ocean.grid_size"]))
         latencies.append(time.perf_counter() - start)

@@ -86,6 +86,7 @@ def test_cli_writes_every_entity_with_its_shape_and_frame_count(recording):
         "/world/floor/ocean": ("Mesh3D:vertex_colors", n_ocean_floor),
         "/world/floor/pool": ("Mesh3D:vertex_colors", n_pool_floor),
         "/world/sph/particles": ("Points3D:positions", None),
+        "/world/sph/surface": ("LineStrips3D:strips", None),         # the 2D tank's outline (particles/surface)
         "/images/ocean/height": ("Image:buffer", n_ocean * 4),
         "/images/pool/height": ("Image:buffer", n_pool * 4),
         "/images/ocean/caustics": ("Image:buffer", n_ocean_floor),
@@ -141,6 +142,9 @@ def test_recorded_surfaces_are_the_library_models(recording):
         np.testing.assert_allclose(logged[:, 0], grid.x.ravel(), rtol=0, atol=1e-4)   # |x| <= 160 m: 1e-7 rel
     particles = np.asarray(rec["/world/sph/particles"]["last"]["Points3D:positions"], np.float32)
     np.testing.assert_allclose(particles, frame.sph.positions, rtol=0, atol=1e-4)
+    # the outline logged is that of those particles (one two-point strip per segment)
+    strips = rec["/world/sph/surface"]["last"]["LineStrips3D:strips"]
+    assert len(strips) == len(frame.sph.surface().segments) and all(len(strip) == 2 for strip in strips)
 
 
 @pytest.mark.validation

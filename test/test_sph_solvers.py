@@ -195,6 +195,19 @@ def test_pbf_tank_at_rest_keeps_density_error_at_real_time_settings():
     assert z.min() > 0.0 and abs(np.quantile(z, 0.99) - 0.29) < 0.02    # the surface stays where it was
 
 
+@pytest.mark.unit
+@pytest.mark.parametrize("solver, has_pressure", [("wcsph", True), ("dfsph", True), ("pbf", False),
+                                                  ("lennard_jones", False)])
+def test_only_solvers_with_an_equation_of_state_report_a_pressure(solver, has_pressure):
+    """PBF (a position constraint) and the Lennard-Jones baseline (pair forces) have no pressure: None, not a
+    field of zeros a user would read as "no load"."""
+    f = ParticleFluid(SPHConfig(solver=solver, **TANK))
+    f.advance_to(0.02)
+    assert (f.pressure is not None) == has_pressure
+    if has_pressure:
+        assert f.pressure.shape == (f.n_particles,) and f.pressure.max() > 100.0   # ~rho g 0.3 m at the floor
+
+
 @pytest.mark.validation
 def test_lennard_jones_tank_settles():
     f = ParticleFluid(SPHConfig(solver="lennard_jones", **TANK))

@@ -5,8 +5,8 @@ invalidates a file's cache) compiles them: the ROS node's first start then spend
 each model once at small sizes through the public API the node and the test scene use (so with their argument
 types): the ocean models (grid, height map, point samples), the test scene's world (pool and ocean with ripples,
 floating boxes and spheres, disturbances, caustics), every particle solver in 2D and 3D with every scene, with
-and without an obstacle, and the viewer's Fresnel shading. Each model then runs once above its parallel
-threshold (``PARALLEL_FROM*``), for the parallel builds of the kernels.
+and without an obstacle, the particles' 2D surface, and the viewer's Fresnel shading. Each model then runs once
+above its parallel threshold (``PARALLEL_FROM*``), for the parallel builds of the kernels.
 
 Small sizes come first on purpose: a serial and a parallel build of one Python function share one numba cache
 entry (``shared_cache_entries``; the run warns while there are any), which then holds the serial build that the
@@ -33,6 +33,7 @@ from water_sim.optics.underwater import CameraConfig, LightConfig
 from water_sim.particles.fluid import ParticleFluid
 from water_sim.particles.scenes import SCENES, SPHConfig
 from water_sim.particles.solvers import SOLVERS
+from water_sim.particles.surface import reconstruct
 from water_sim.scene import TestScene
 from water_sim.surfaces.heightfield import PARALLEL_FROM_CELLS, HeightField
 from water_sim.surfaces.ocean import OCEAN_MODELS, OceanConfig, build_ocean
@@ -130,6 +131,13 @@ def _run_fluid(cfg: SPHConfig) -> None:
     fluid.advance_to(0.04, max_steps=2)
 
 
+def warm_particle_surface() -> None:
+    """The 2D surface kernels (3D is splashsurf's, compiled ahead), through the snapshot the node publishes."""
+    fluid = ParticleFluid(SPHConfig(particle_spacing=0.05, column_width=0.2, column_height=0.2))
+    cfg = fluid.config
+    reconstruct(fluid.positions, cfg.particle_spacing, cfg.dimensions, cfg.origin, cfg.tank_length, cfg.tank_width)
+
+
 def warm_viewer(grids: list) -> None:
     from water_sim.viz.rerun_scene import OCEAN_EYE, shaded_vertices  # imports rerun (no recording is opened)
     for grid, foam in zip(grids, (True, False)):
@@ -164,6 +172,8 @@ def main() -> int:
     for solver in SOLVERS:
         with _group(f"particles {solver}"):
             warm_particles(solver)
+    with _group("particle surface"):
+        warm_particle_surface()
     with _group("viewer shading"):
         warm_viewer(grids)
     shared = shared_cache_entries()

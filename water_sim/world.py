@@ -17,6 +17,7 @@ import numpy as np
 from water_sim.config.schema import check_settings, setting
 from water_sim.particles.fluid import ParticleFluid
 from water_sim.particles.scenes import SPHConfig
+from water_sim.particles.surface import ParticleSurface, reconstruct
 from water_sim.scene_clock import TIME_RESOLUTION, SceneClock
 from water_sim.surfaces.base import PatchGeometry, SurfaceGrid, SurfaceSample, validate_points, validate_time
 from water_sim.surfaces.bodies import BodySystem, RigidBody
@@ -90,11 +91,19 @@ class ParticleSnapshot:
     positions: np.ndarray     # (n, 3) float32
     velocities: np.ndarray    # (n, 3) float32
     density: np.ndarray       # (n,) kg/m^3
-    pressure: np.ndarray      # (n,) Pa
+    pressure: np.ndarray | None   # (n,) Pa; None: the solver has none (PBF, Lennard-Jones)
     density_error: tuple[float, float]   # mean, max |rho/rho0 - 1|
     behind_s: float           # how far the simulation lags the clock (it never skips or stretches time)
     failed: str | None        # why the fluid stopped (numerical blow-up), None while it runs
     compute_ms: float
+    config: SPHConfig | None = None   # the scene it belongs to
+
+    def surface(self) -> ParticleSurface:
+        """The water surface of this state (particles.surface; computed on each call: a 3D mesh costs tens of
+        milliseconds)."""
+        cfg = self.config
+        return reconstruct(self.positions, cfg.particle_spacing, cfg.dimensions, cfg.origin, cfg.tank_length,
+                           cfg.tank_width)
 
 
 @dataclass(frozen=True)
@@ -438,9 +447,10 @@ class World:
                 return ParticleSnapshot(
                     t=parts.sph_clock.clock_time(fluid.t), positions=fluid.positions.astype(np.float32),
                     velocities=fluid.velocities.astype(np.float32), density=fluid.density.astype(np.float32),
-                    pressure=fluid.pressure.astype(np.float32), density_error=fluid.density_error(),
+                    pressure=None if fluid.pressure is None else fluid.pressure.astype(np.float32),
+                    density_error=fluid.density_error(),
                     behind_s=float(fluid.behind_s), failed=fluid.failed,
-                    compute_ms=1e3 * (time.perf_counter() - start))
+                    compute_ms=1e3 * (time.perf_counter() - start), config=fluid.config)
 
     @staticmethod
     def _ocean_surface_for_bodies(parts: _Parts):

@@ -22,6 +22,9 @@
             <topic>pool/surface</topic>
             <topic>pool/grid_info</topic>
             <topic>sph/particles</topic>
+            <topic>sph/surface</topic>
+            <topic>sph/height</topic>
+            <topic>sph/grid_info</topic>
             <topic>caustics/ocean/image</topic>
             <topic>caustics/ocean/grid_info</topic>
             <topic>caustics/pool/image</topic>
@@ -67,6 +70,9 @@
             <topic>pool/surface</topic>
             <topic>pool/grid_info</topic>
             <topic>sph/particles</topic>
+            <topic>sph/surface</topic>
+            <topic>sph/height</topic>
+            <topic>sph/grid_info</topic>
             <topic>caustics/ocean/image</topic>
             <topic>caustics/ocean/grid_info</topic>
             <topic>caustics/pool/image</topic>
@@ -100,6 +106,9 @@
             <topic>pool/surface</topic>
             <topic>pool/grid_info</topic>
             <topic>sph/particles</topic>
+            <topic>sph/surface</topic>
+            <topic>sph/height</topic>
+            <topic>sph/grid_info</topic>
             <topic>caustics/ocean/image</topic>
             <topic>caustics/ocean/grid_info</topic>
             <topic>caustics/pool/image</topic>

@@ -20,13 +20,15 @@ find_package(ament_cmake REQUIRED)
 find_package(rosidl_default_generators REQUIRED)
 find_package(builtin_interfaces REQUIRED)
 find_package(geometry_msgs REQUIRED)
+find_package(std_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "srv/SampleSurface.srv"
   "srv/Disturb.srv"
   "srv/SpawnBody.srv"
   "srv/RemoveBody.srv"
-  DEPENDENCIES builtin_interfaces geometry_msgs
+  "msg/ParticleSurface.msg"
+  DEPENDENCIES builtin_interfaces geometry_msgs std_msgs
 )
 
 # The PyPI wheels' exported CMake targets carry include directories of the machine they were

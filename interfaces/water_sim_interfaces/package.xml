@@ -3,7 +3,7 @@
 <package format="3">
   <name>water_sim_interfaces</name>
   <version>0.1.0</version>
-  <description>Service definitions of water_sim: sampling water surfaces, disturbing them, spawning and removing floating bodies.</description>
+  <description>Service and message definitions of water_sim: sampling water surfaces, disturbing them, spawning and removing floating bodies; the particle fluid's surface mesh.</description>
   <maintainer email="water_sim@example.com">water_sim maintainers</maintainer>
   <license>Apache-2.0</license>
 
@@ -12,6 +12,7 @@
 
   <depend>builtin_interfaces</depend>
   <depend>geometry_msgs</depend>
+  <depend>std_msgs</depend>
 
   <exec_depend>rosidl_default_runtime</exec_depend>
 

@@ -3,11 +3,11 @@ import argparse
 import functools
 import sys
 
-from water_sim.bench import bodies, budget, camera, node, ocean, optics, pool, scene, soak, sph
+from water_sim.bench import bodies, budget, camera, node, ocean, optics, particle_surface, pool, scene, soak, sph
 
 BENCHES = {"ocean": ocean.run, "node": node.run, "pool": pool.run, "sph": sph.run, "optics": optics.run,
            "scene": scene.run, "soak": soak.run, "budget": budget.run, "camera": camera.run,
-           "bodies": bodies.run}
+           "bodies": bodies.run, "particle_surface": particle_surface.run}
 
 
 def main(argv=None) -> int:

@@ -1,7 +1,8 @@
-"""Floating-body benchmarks: 20 bodies (spheres, boxes and cylinders) on the default FFT ocean stepped at 100 Hz,
-against sampling the ocean at the same points alone; and 20 bodies in the default pool (10 x 6 m, 5 cm cells)
-stepped with its water, against the water's step alone. A row meets its target when the bodies' step fits the
-step's own duration (ocean: <= 10 ms; pool: <= its time step)."""
+"""Floating-body benchmarks: 20 bodies (spheres, boxes and cylinders) on the default FFT ocean stepped at the
+world's body step (OCEAN_BODY_STEP, 20 Hz, sub-stepped inside), against sampling the ocean at the same points
+alone; and 20 bodies in the default pool (10 x 6 m, 5 cm cells) stepped with its water, against the water's step
+alone. A row meets its target when the bodies' step fits the step's own duration (ocean: <= 50 ms; pool: <= its
+time step)."""
 from __future__ import annotations
 
 import numpy as np

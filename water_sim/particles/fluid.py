@@ -143,8 +143,9 @@ class ParticleFluid:
         return self._unsort(self.solver.rho)
 
     @property
-    def pressure(self) -> np.ndarray:
-        return self._unsort(self.solver.p)
+    def pressure(self) -> np.ndarray | None:
+        """Pa, or None for a solver without a pressure (PBF, Lennard-Jones: ParticleSolver.has_pressure)."""
+        return self._unsort(self.solver.p) if self.solver.has_pressure else None
 
     @property
     def rest_density(self) -> float:

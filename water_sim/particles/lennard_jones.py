@@ -86,6 +86,7 @@ class LennardJonesSettings:
 
 class LennardJones(ParticleSolver):
     name = "lennard_jones"
+    has_pressure = False   # pair forces, no equation of state
     Settings = LennardJonesSettings
 
     @classmethod

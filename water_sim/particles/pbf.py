@@ -187,6 +187,9 @@ class PBFSettings:
 class PBF(ParticleSolver):
     name = "pbf"
     Settings = PBFSettings
+    has_pressure = False
+    """A position constraint has no pressure; the one its Lagrange multipliers stand for is not the water's
+    (docs/references.md, section PBF has no pressure)."""
 
     @classmethod
     def from_scene(cls, geometry, config) -> "PBF":

@@ -32,7 +32,10 @@ TANK_LIMIT = 1000.0
 @dataclass(frozen=True)
 class SPHConfig:
     scene: str = setting("dam_break", "Particle scene", choices=SCENES)
-    solver: str = setting("wcsph", "Particle solver", choices=SOLVERS)
+    # DFSPH by default: at these defaults (a = 0.25 m, a/20) its dam-break front stays within 14 % of Martin &
+    # Moyce over T = 1.5-3 with their late slope, and it has a pressure; WCSPH, the textbook reference, runs 21-39 %
+    # ahead there (docs/references.md, section Dam break at the defaults)
+    solver: str = setting("dfsph", "Particle solver", choices=SOLVERS)
     dimensions: int = setting(2, "2 (the x-z plane) or 3", low=2, high=3)
     particle_spacing: float = setting(0.0125, "Initial particle spacing", unit="m", low=0.001, high=1.0)
     column_width: float = setting(0.25, "Dam-break column width a / drop diameter", unit="m", low=0.001, high=100.0)

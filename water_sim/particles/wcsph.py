@@ -94,6 +94,8 @@ class ParticleSolver:
     name = "base"
     min_step = 0.0
     """The shortest step the solver takes to land on a requested time (s)."""
+    has_pressure = True
+    """Whether ``p`` is a pressure (Pa) a user may read: PBF and the Lennard-Jones baseline have none (False)."""
 
     def __init__(self, fluid_points: np.ndarray, boundary_points: np.ndarray, dim: int, spacing: float,
                  domain_hi, rho0: float = WATER_DENSITY, gravity: float = GRAVITY):

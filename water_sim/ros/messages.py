@@ -12,7 +12,9 @@ from nav_msgs.msg import MapMetaData
 from sensor_msgs.msg import CameraInfo, Image, PointCloud2, PointField
 from std_msgs.msg import Header
 
+from water_sim.particles.surface import ParticleSurface
 from water_sim.surfaces.base import PatchGeometry, SurfaceGrid
+from water_sim_interfaces.msg import ParticleSurface as ParticleSurfaceMessage
 
 SURFACE_FIELDS = ("x", "y", "z", "normal_x", "normal_y", "normal_z", "jacobian")
 """PointCloud2 fields of ocean/surface: displaced surface points, unit normals, and the fold/foam measure
@@ -96,6 +98,21 @@ def float64_array(values) -> array.array:
     return out
 
 
+def particle_surface(surface: ParticleSurface, hdr: Header) -> ParticleSurfaceMessage:
+    """water_sim_interfaces/ParticleSurface: the mesh as flat float32 / uint32 arrays (bytes in, as the clouds)."""
+    vertices = array.array("f")
+    vertices.frombytes(np.ascontiguousarray(surface.vertices, dtype="<f4").tobytes())
+    triangles = array.array("I")
+    triangles.frombytes(np.ascontiguousarray(surface.triangles, dtype="<u4").tobytes())
+    return ParticleSurfaceMessage(header=hdr, vertices=vertices, triangles=triangles, enclosed=float(surface.enclosed))
+
+
+def particle_surface_geometry(surface: ParticleSurface) -> PatchGeometry:
+    """The grid of a particle surface's height map (sph/grid_info)."""
+    return PatchGeometry(tuple(float(o) for o in surface.origin), float(surface.resolution),
+                         tuple(int(n) for n in surface.heights.shape))
+
+
 def body_poses(poses, hdr: Header) -> PoseArray:
     """geometry_msgs/PoseArray of the floating bodies, ascending body id: (position, quaternion (x, y, z, w))
     each, the centre of mass and the body -> world rotation."""
@@ -112,16 +129,19 @@ def body_poses(poses, hdr: Header) -> PoseArray:
 PARTICLE_FIELDS = ("x", "y", "z", "vx", "vy", "vz", "density", "pressure")
 
 
-def particle_cloud(positions: np.ndarray, velocities: np.ndarray, density: np.ndarray, pressure: np.ndarray,
+def particle_cloud(positions: np.ndarray, velocities: np.ndarray, density: np.ndarray, pressure: np.ndarray | None,
                    hdr: Header) -> PointCloud2:
-    """Unorganised PointCloud2 (height 1) with PARTICLE_FIELDS as float32 (m, m/s, kg/m^3, Pa)."""
+    """Unorganised PointCloud2 (height 1) with PARTICLE_FIELDS as float32 (m, m/s, kg/m^3, Pa); without the
+    pressure field when ``pressure`` is None (a solver without one)."""
     n = positions.shape[0]
-    points = np.empty((n, len(PARTICLE_FIELDS)), dtype="<f4")
+    names = PARTICLE_FIELDS if pressure is not None else PARTICLE_FIELDS[:-1]
+    points = np.empty((n, len(names)), dtype="<f4")
     points[:, 0:3] = positions
     points[:, 3:6] = velocities
     points[:, 6] = density
-    points[:, 7] = pressure
-    return float32_cloud(points[None], PARTICLE_FIELDS, hdr)
+    if pressure is not None:
+        points[:, 7] = pressure
+    return float32_cloud(points[None], names, hdr)
 
 
 def rgb8_image(image: np.ndarray, hdr: Header) -> Image:

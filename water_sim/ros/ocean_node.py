@@ -38,6 +38,7 @@ from water_sim.ros.parameters import descriptor
 from water_sim.scene import CAUSTICS_BINS, SceneScript, camera_image, default_script, scene_frame, water_light
 from water_sim.surfaces.base import PatchGeometry
 from water_sim.world import OCEAN, POOL, OceanSnapshot, PoolSnapshot
+from water_sim_interfaces.msg import ParticleSurface
 from water_sim_interfaces.srv import Disturb, RemoveBody, SampleSurface, SpawnBody
 
 MAX_SERVICE_POINTS = 1_000_000
@@ -150,6 +151,9 @@ class OceanNode(Node):
                                 callback_group=group)
         self._bodies_pub = self.create_publisher(PoseArray, "bodies", 10)
         self._particles_pub = self.create_publisher(PointCloud2, "sph/particles", SURFACE_QOS)
+        self._particle_surface_pubs = (self.create_publisher(ParticleSurface, "sph/surface", SURFACE_QOS),
+                                       self.create_publisher(Image, "sph/height", SURFACE_QOS),
+                                       self.create_publisher(MapMetaData, "sph/grid_info", LATCHED_QOS))
         self._particles_state = None
         self.add_pre_set_parameters_callback(self._normalise_parameters)
         self.add_on_set_parameters_callback(self._validate_parameters)
@@ -488,9 +492,21 @@ class OceanNode(Node):
                                       f"another sph.solver keeps up)", throttle_duration_sec=10.0)
             self._sph_dropped_logged = dropped
         if state is not None:
+            hdr = messages.header(state.t, self._values["frame_id"])
             self._particles_pub.publish(messages.particle_cloud(
-                state.positions, state.velocities, state.density, state.pressure,
-                messages.header(state.t, self._values["frame_id"])))
+                state.positions, state.velocities, state.density, state.pressure, hdr))
+            self._publish_particle_surface(state, hdr)
+
+    def _publish_particle_surface(self, state, hdr) -> None:
+        """The particles' water surface (sph/surface, sph/height with sph/grid_info), made only while someone
+        subscribes to either (a 3D mesh costs tens of milliseconds per frame)."""
+        mesh_pub, height_pub, info_pub = self._particle_surface_pubs
+        if mesh_pub.get_subscription_count() + height_pub.get_subscription_count() == 0:
+            return
+        surface = state.surface()
+        mesh_pub.publish(messages.particle_surface(surface, hdr))
+        self._publish_grid_info(info_pub, messages.particle_surface_geometry(surface), state.t)
+        height_pub.publish(messages.height_image(surface.heights, hdr))
 
     def _sim_time(self) -> bool:
         return bool(self.get_parameter("use_sim_time").value)

@@ -7,7 +7,8 @@ colours, the floors' caustics colours, body transforms (translation and rotation
 bodies' tops, particle positions and colours, images, scalars.
 
 Entity paths (a contract, README): world/ocean/surface, world/pool/surface (Mesh3D), world/floor/ocean,
-world/floor/pool (caustics-lit floors, Mesh3D), world/sph/particles (Points3D), world/sph/tank,
+world/floor/pool (caustics-lit floors, Mesh3D), world/sph/particles (Points3D), world/sph/surface (the
+water surface made from the particles: Mesh3D in 3D, LineStrips3D in 2D), world/sph/tank,
 world/bodies/<name> (and world/bodies/<name>/caustics on a submerged box's or standing cylinder's top),
 images/<water>/height, images/<water>/caustics, plots/probes/*, plots/timing/*, plots/sph/*.
 
@@ -423,6 +424,18 @@ class RerunScene:
         idx = np.clip((speed * (255.0 / 5.0)).astype(np.int32), 0, 255)   # white at 5 m/s
         self.rec.log(path, rr.Points3D.from_fields(positions=np.ascontiguousarray(sph.positions),
                                                    colors=_SPEED_LUT[idx]))
+        if sph.config is not None:
+            self._particle_surface(sph.surface())
+
+    def _particle_surface(self, surface) -> None:
+        """The water surface made from the particles (particles.surface): 3D its mesh, 2D its outline."""
+        if surface.segments is not None:
+            self.rec.log("world/sph/surface", rr.LineStrips3D(np.ascontiguousarray(surface.segments),
+                                                              colors=[[40, 120, 255]], radii=[0.003]))
+        else:
+            self.rec.log("world/sph/surface", rr.Mesh3D(vertex_positions=surface.vertices,
+                                                        triangle_indices=surface.triangles,
+                                                        albedo_factor=[0.25, 0.55, 1.0, 0.6]))
 
     def _tank(self, frame: SceneFrame) -> None:
         cfg = frame.sph_config
