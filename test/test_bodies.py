@@ -4,9 +4,10 @@ import math
 
 import numpy as np
 import pytest
+import scipy.ndimage
 
 from water_sim.constants import GRAVITY
-from water_sim.surfaces.bodies import BodySystem
+from water_sim.surfaces.bodies import BodySystem, _dilate_square
 from water_sim.surfaces.fft_ocean import FFTOcean
 from water_sim.surfaces.heightfield import HeightField
 from water_sim.surfaces.sea_state import SeaState
@@ -186,3 +187,15 @@ def test_a_body_smaller_than_the_ocean_cells_still_floats_at_its_archimedes_draf
     # 8 columns across: the column sum of the sphere's chords is within ~3% of 4/3 pi r^3 (depends on where the
     # columns fall), which moves the centre by up to ~2% of r (volume near the waterline ~ pi r^2 per metre).
     assert abs(centre) < 0.025 * 0.5
+
+
+@pytest.mark.unit
+def test_the_ring_dilation_is_scipys_iterated_8_connected_one():
+    """The pool ring (bodies._dilate_square, array shifts) against scipy's binary_dilation with a 3 x 3 element
+    iterated width times, on random masks of random shapes (edges included: nothing grows beyond them)."""
+    rng = np.random.default_rng(0)
+    for _ in range(300):
+        mask = rng.random((rng.integers(1, 12), rng.integers(1, 12))) < 0.1
+        for width in (1, 2, 3):
+            expected = scipy.ndimage.binary_dilation(mask, np.ones((3, 3), bool), iterations=width)
+            np.testing.assert_array_equal(_dilate_square(mask, width), expected)
