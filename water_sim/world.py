@@ -99,8 +99,8 @@ class ParticleSnapshot:
     config: SPHConfig | None = None   # the scene it belongs to
 
     def surface(self) -> ParticleSurface:
-        """The water surface of this state (particles.surface; computed on each call: a 3D mesh costs tens of
-        milliseconds)."""
+        """The water surface of this state (particles.surface; computed on each call: a 3D mesh costs more than a
+        solver step, README section Benchmarks)."""
         cfg = self.config
         return reconstruct(self.positions, cfg.particle_spacing, cfg.dimensions, cfg.origin, cfg.tank_length,
                            cfg.tank_width)

@@ -499,7 +499,7 @@ class OceanNode(Node):
 
     def _publish_particle_surface(self, state, hdr) -> None:
         """The particles' water surface (sph/surface, sph/height with sph/grid_info), made only while someone
-        subscribes to either (a 3D mesh costs tens of milliseconds per frame)."""
+        subscribes to either (a 3D mesh costs more than a solver step: README, Benchmarks)."""
         mesh_pub, height_pub, info_pub = self._particle_surface_pubs
         if mesh_pub.get_subscription_count() + height_pub.get_subscription_count() == 0:
             return
