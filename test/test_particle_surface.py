@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from water_sim.particles import ParticleFluid, SPHConfig
-from water_sim.particles.surface import reconstruct
+from water_sim.particles.surface import _marching_squares, _segment_count, reconstruct
 
 SPACING = 0.01
 
@@ -101,3 +101,14 @@ def test_settled_tank_surface_is_flat_at_the_water_level_and_keeps_the_volume(di
     inner = heights[(slice(2, -2) if dimensions == 3 else slice(None)), 2:-2]
     assert np.abs(inner - level).max() < 0.5 * spacing, (level, inner.min(), inner.max())
     assert surface.enclosed == pytest.approx(volume, rel=0.03)
+
+
+@pytest.mark.unit
+def test_the_segment_buffer_is_counted_exactly():
+    """The outline's buffer is sized by a counting pass (a grid of millions of cells would otherwise allocate a
+    segment slot per cell); on random fields, saddles included, it matches what marching squares writes."""
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        field = rng.random((rng.integers(2, 20), rng.integers(2, 20)))
+        out = np.empty((2 * field.size, 4))
+        assert _marching_squares(field, 0.5, 0.0, 0.0, 1.0, out) == _segment_count(field, 0.5)

@@ -115,9 +115,24 @@ def _edge_crossing(fa, fb, ux, uz, vx, vz, ex, ez, m):
 
 
 @nb.njit(**JIT)
+def _segment_count(c, iso):
+    """How many segments _marching_squares makes: 1 per cell the iso-line crosses, 2 for a saddle."""
+    nz, nx = c.shape
+    n = 0
+    for i in range(nz - 1):
+        for j in range(nx - 1):
+            corners = (c[i, j] > iso) + (c[i, j + 1] > iso) + (c[i + 1, j + 1] > iso) + (c[i + 1, j] > iso)
+            if corners == 0 or corners == 4:
+                continue
+            saddle = corners == 2 and (c[i, j] > iso) == (c[i + 1, j + 1] > iso)
+            n += 2 if saddle else 1
+    return n
+
+
+@nb.njit(**JIT)
 def _marching_squares(c, iso, x0, z0, cell, out):
     """The iso-line of c (nodes (x0 + j cell, z0 + i cell)) as segments out[k] = (xp, zp, xq, zq), each with the
-    side c > iso on its left; returns how many (out holds 2 per cell at most)."""
+    side c > iso on its left; returns how many (out holds _segment_count(c, iso))."""
     nz, nx = c.shape
     n = 0
     ex = np.empty(4)
@@ -195,8 +210,8 @@ def _surface_2d(positions, spacing, origin, tank_length) -> ParticleSurface:
     nx, nz = int(math.ceil((x_hi - x_lo) / cell)) + 1, int(math.ceil((z_hi - z_lo) / cell)) + 1
     field = np.zeros((nz, nx))
     _colour_field_2d(px, pz, x_lo, z_lo, cell, h, weight, field)
-    raw = np.empty((2 * (nx - 1) * (nz - 1) if nx > 1 and nz > 1 else 0, 4))
-    count = _marching_squares(field, ISO_2D, x_lo, z_lo, cell, raw) if raw.size else 0
+    raw = np.empty((_segment_count(field, ISO_2D), 4))   # counted first: the grid may hold millions of cells
+    count = _marching_squares(field, ISO_2D, x_lo, z_lo, cell, raw) if len(raw) else 0
     seg = raw[:count]
     enclosed = 0.5 * float((seg[:, 0] * seg[:, 3] - seg[:, 2] * seg[:, 1]).sum())
     segments = np.zeros((count, 2, 3), np.float32)
