@@ -74,9 +74,14 @@ def test_a_particle_thrown_far_up_does_not_make_the_grid_allocate_without_bound(
     g = _block((40, 30))
     positions = np.zeros((len(g) + 1, 3))
     positions[:-1, 0], positions[:-1, 2] = g[:, 0], g[:, 1]
-    positions[-1] = (0.2, 0.0, 1e4)                 # 10 km up: 2e6 x 80 cells at the fine grid
-    surface = reconstruct(positions, SPACING, 2, tank_length=0.4)
-    assert np.isfinite(surface.enclosed) and surface.enclosed > 0.0
+    alone = reconstruct(positions[:-1], SPACING, 2, tank_length=0.4)
+    for height in (1e3, 1e4, 1e6):                  # 1e4 m up: 2e6 x 80 cells at the fine grid
+        positions[-1] = (0.2, 0.0, height)
+        surface = reconstruct(positions, SPACING, 2, tank_length=0.4)
+        # the lone particle is a layer of its own, which makes no outline (its field peaks at 1/pi < 1/2): the
+        # water's outline is exactly the one without it
+        assert len(surface.segments) == len(alone.segments) and surface.enclosed == alone.enclosed
+        np.testing.assert_array_equal(surface.heights, alone.heights)
 
 
 @pytest.mark.validation

@@ -99,11 +99,15 @@ class ParticleSnapshot:
     config: SPHConfig | None = None   # the scene it belongs to
 
     def surface(self) -> ParticleSurface:
-        """The water surface of this state (particles.surface; computed on each call: a 3D mesh costs more than a
-        solver step, README section Benchmarks)."""
-        cfg = self.config
-        return reconstruct(self.positions, cfg.particle_spacing, cfg.dimensions, cfg.origin, cfg.tank_length,
-                           cfg.tank_width)
+        """The water surface of this state (particles.surface), made on first use and kept: a 3D mesh costs more
+        than a solver step (README section Benchmarks). No lock: two threads asking at once may both make it."""
+        made = self.__dict__.get("_surface")
+        if made is None:
+            cfg = self.config
+            made = reconstruct(self.positions, cfg.particle_spacing, cfg.dimensions, cfg.origin, cfg.tank_length,
+                               cfg.tank_width)
+            object.__setattr__(self, "_surface", made)   # a cache of a frozen snapshot, not a change of it
+        return made
 
 
 @dataclass(frozen=True)

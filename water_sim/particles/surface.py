@@ -20,7 +20,6 @@ from dataclasses import dataclass
 
 import numba as nb
 import numpy as np
-import pysplashsurf
 
 from water_sim.particles.kernels import JIT
 
@@ -43,7 +42,8 @@ allocate without bound)."""
 class ParticleSurface:
     """World frame, z up. ``vertices`` (V, 3) float32 and ``triangles`` (T, 3) uint32 (normals out of the water,
     counter-clockwise seen from outside); ``heights`` (rows along y, columns along x) float32, the top of the water
-    above the centre of each cell of ``resolution`` whose minimum corner is ``origin`` (NaN: no water); ``enclosed``
+    in each cell of ``resolution`` whose minimum corner is ``origin`` (NaN: no water; 2D: at the cell's centre, 3D:
+    the highest mesh vertex over the cell); ``enclosed``
     the volume the mesh encloses (m^3; 2D: the area of the x-z section, m^2); ``segments`` (2D, (S, 2, 3)) the
     iso-line."""
     vertices: np.ndarray
@@ -191,16 +191,8 @@ def _column_tops(c, iso, z0, cell, out):
                 break
 
 
-def _surface_2d(positions, spacing, origin, tank_length) -> ParticleSurface:
-    h = 2.0 * spacing
-    coefficient = 4.0 / (math.pi * h ** 8)                    # 2D poly6 (kernels.py)
-    weight = _lattice_volume(spacing, h, 2, coefficient) * coefficient
-    px, pz = positions[:, 0], positions[:, 2]
-    y = float(origin[1])
-    if px.size == 0:
-        empty = np.zeros((0, 3), np.float32)
-        return ParticleSurface(empty, np.zeros((0, 3), np.uint32), np.zeros((1, 0), np.float32),
-                               (float(origin[0]), y), spacing, 0.0, np.zeros((0, 2, 3), np.float32))
+def _cluster_outline(px, pz, spacing, h, weight):
+    """One cluster's iso-line on its own grid: (segments (S, 4), grid x of the nodes, their column tops)."""
     pad = h + spacing
     x_lo, x_hi = float(px.min()) - pad, float(px.max()) + pad
     z_lo, z_hi = float(pz.min()) - pad, float(pz.max()) + pad
@@ -212,7 +204,25 @@ def _surface_2d(positions, spacing, origin, tank_length) -> ParticleSurface:
     _colour_field_2d(px, pz, x_lo, z_lo, cell, h, weight, field)
     raw = np.empty((_segment_count(field, ISO_2D), 4))   # counted first: the grid may hold millions of cells
     count = _marching_squares(field, ISO_2D, x_lo, z_lo, cell, raw) if len(raw) else 0
-    seg = raw[:count]
+    tops = np.empty(nx)
+    _column_tops(field, ISO_2D, z_lo, cell, tops)
+    return raw[:count], x_lo + np.arange(nx) * cell, tops
+
+
+def _surface_2d(positions, spacing, origin, tank_length) -> ParticleSurface:
+    h = 2.0 * spacing
+    coefficient = 4.0 / (math.pi * h ** 8)                    # 2D poly6 (kernels.py)
+    weight = _lattice_volume(spacing, h, 2, coefficient) * coefficient
+    px, pz = positions[:, 0], positions[:, 2]
+    y = float(origin[1])
+    # Particles more than two kernel radii apart in height share no field: each such layer gets a grid of its
+    # own, so a few particles thrown far up neither enlarge nor coarsen the water's grid. A lone particle's field
+    # peaks at 1/pi < 1/2: it makes no outline and needs no grid.
+    order = np.argsort(pz, kind="stable")
+    layers = [k for k in np.split(order, np.flatnonzero(np.diff(pz[order]) > 2.0 * h) + 1) if len(k) > 1]
+    outlines = [_cluster_outline(px[k], pz[k], spacing, h, weight) for k in layers]
+    seg = np.concatenate([o[0] for o in outlines]) if outlines else np.zeros((0, 4))
+    count = len(seg)
     enclosed = 0.5 * float((seg[:, 0] * seg[:, 3] - seg[:, 2] * seg[:, 1]).sum())
     segments = np.zeros((count, 2, 3), np.float32)
     segments[:, :, 0] = seg[:, [0, 2]]
@@ -226,16 +236,24 @@ def _surface_2d(positions, spacing, origin, tank_length) -> ParticleSurface:
     vertices = vertices[:, [0, 3, 2, 1]].reshape(-1, 3)        # p-, q-, q+, p+
     base = (np.arange(count, dtype=np.uint32) * 4)[:, None]
     triangles = np.concatenate([base + np.array([0, 2, 1], np.uint32), base + np.array([0, 3, 2], np.uint32)])
-    # height map: columns of one spacing over the tank (or the particles), the field's top crossing at their centres
-    x_start = float(origin[0]) if tank_length is not None else x_lo + pad
-    length = float(tank_length) if tank_length is not None else (x_hi - x_lo - 2.0 * pad)
+    # height map: columns of one spacing over the tank (or the particles), the highest layer's top crossing at the
+    # grid node nearest each column's centre
+    if tank_length is not None:
+        x_start, length = float(origin[0]), float(tank_length)
+    elif len(px):
+        x_start, length = float(px.min()), float(px.max() - px.min()) + spacing
+    else:
+        x_start, length = float(origin[0]), spacing
     columns = max(1, int(round(length / spacing)))
-    tops = np.empty(nx)
-    _column_tops(field, ISO_2D, z_lo, cell, tops)
     centres = x_start + (np.arange(columns) + 0.5) * spacing
-    node = np.rint((centres - x_lo) / cell).astype(np.int64)     # the grid node nearest each column's centre
-    heights = np.where((node >= 0) & (node < nx), tops[np.clip(node, 0, nx - 1)], np.nan).astype(np.float32)
-    heights = heights[None, :]
+    heights = np.full(columns, -np.inf)
+    for _, grid_x, tops in outlines:
+        cell = grid_x[1] - grid_x[0] if len(grid_x) > 1 else spacing
+        node = np.rint((centres - grid_x[0]) / cell).astype(np.int64)
+        inside = (node >= 0) & (node < len(grid_x))
+        found = np.where(inside, tops[np.clip(node, 0, len(grid_x) - 1)], np.nan)
+        heights = np.where(np.isfinite(found), np.maximum(heights, found), heights)
+    heights = np.where(np.isfinite(heights), heights, np.nan).astype(np.float32)[None, :]
     return ParticleSurface(vertices, triangles.astype(np.uint32), heights, (x_start, y - 0.5 * spacing), spacing,
                            enclosed, segments)
 
@@ -243,6 +261,8 @@ def _surface_2d(positions, spacing, origin, tank_length) -> ParticleSurface:
 # --- 3D -------------------------------------------------------------------------------------------------
 
 def _surface_3d(positions, spacing, origin, tank_length, tank_width) -> ParticleSurface:
+    import pysplashsurf  # imported where it is used: a pip-only dependency (package.xml), needed for 3D only
+
     radius = 0.5 * spacing
     if positions.shape[0] == 0:
         vertices, triangles = np.zeros((0, 3), np.float32), np.zeros((0, 3), np.uint32)

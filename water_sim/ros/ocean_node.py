@@ -82,6 +82,37 @@ class _Activity:
             return self._idle.wait_for(lambda: self._running == 0, timeout)
 
 
+class _LatestOnly:
+    """A daemon thread that runs ``work(item)`` on the latest item submitted, dropping those it had no time for:
+    slow work (the particles' 3D surface) never holds up the frame timer that submits it."""
+
+    def __init__(self, work, name: str):
+        self._work = work
+        self._item = None
+        self._stopped = False
+        self._wake = threading.Condition()
+        threading.Thread(target=self._run, name=name, daemon=True).start()
+
+    def submit(self, item) -> None:
+        with self._wake:
+            self._item = item
+            self._wake.notify()
+
+    def stop(self) -> None:
+        with self._wake:
+            self._stopped = True
+            self._wake.notify()
+
+    def _run(self) -> None:
+        while True:
+            with self._wake:
+                self._wake.wait_for(lambda: self._item is not None or self._stopped)
+                if self._stopped:
+                    return
+                item, self._item = self._item, None
+            self._work(item)
+
+
 def guarded_service(callback, logger, ok_field: str = "success", activity: _Activity | None = None,
                     closing=lambda: False):
     """A service callback whose exceptions become a refused response with the reason: ValueError is a refusal
@@ -155,6 +186,8 @@ class OceanNode(Node):
                                        self.create_publisher(Image, "sph/height", SURFACE_QOS),
                                        self.create_publisher(MapMetaData, "sph/grid_info", LATCHED_QOS))
         self._particles_state = None
+        self._surface_worker = _LatestOnly(self._publish_particle_surface, "sph_surface")
+        self._last_particle_surface = None   # ((state time, config), surface) the worker made last
         self.add_pre_set_parameters_callback(self._normalise_parameters)
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
@@ -258,6 +291,7 @@ class OceanNode(Node):
         self._closing = True
         self._timer.cancel()
         self._camera_timer.cancel()
+        self._surface_worker.stop()
         if not self._activity.wait_idle(SHUTDOWN_WAIT_S):
             self.get_logger().warning(f"callbacks still running after {SHUTDOWN_WAIT_S} s at shutdown")
 
@@ -495,18 +529,34 @@ class OceanNode(Node):
             hdr = messages.header(state.t, self._values["frame_id"])
             self._particles_pub.publish(messages.particle_cloud(
                 state.positions, state.velocities, state.density, state.pressure, hdr))
-            self._publish_particle_surface(state, hdr)
+            mesh_pub, height_pub, _ = self._particle_surface_pubs
+            if mesh_pub.get_subscription_count() + height_pub.get_subscription_count() > 0:
+                self._surface_worker.submit((state, hdr))
 
-    def _publish_particle_surface(self, state, hdr) -> None:
-        """The particles' water surface (sph/surface, sph/height with sph/grid_info), made only while someone
-        subscribes to either (a 3D mesh costs more than a solver step: README, Benchmarks)."""
+    def _publish_particle_surface(self, item) -> None:
+        """The particles' water surface (sph/surface, sph/height with sph/grid_info) of the latest state, on its
+        own thread (_LatestOnly): made only while someone subscribes, and a 3D mesh, which costs more than a
+        solver step (README, Benchmarks), slows neither the frames nor the other topics, only its own rate. An
+        error skips that surface with a warning."""
+        state, hdr = item
         mesh_pub, height_pub, info_pub = self._particle_surface_pubs
-        if mesh_pub.get_subscription_count() + height_pub.get_subscription_count() == 0:
-            return
-        surface = state.surface()
-        mesh_pub.publish(messages.particle_surface(surface, hdr))
-        self._publish_grid_info(info_pub, messages.particle_surface_geometry(surface), state.t)
-        height_pub.publish(messages.height_image(surface.heights, hdr))
+        with self._activity:
+            if self._closing:
+                return
+            try:
+                # a paused or stopped fluid publishes the same state again: its surface is the last one
+                last = self._last_particle_surface
+                if last is not None and last[0] == (state.t, state.config):
+                    surface = last[1]
+                else:
+                    surface = state.surface()
+                    self._last_particle_surface = ((state.t, state.config), surface)
+                mesh_pub.publish(messages.particle_surface(surface, hdr))
+                self._publish_grid_info(info_pub, messages.particle_surface_geometry(surface), state.t)
+                height_pub.publish(messages.height_image(surface.heights, hdr))
+            except Exception as error:   # noqa: BLE001 - a skipped surface, never a dead node
+                if not self._closing and rclpy.ok():
+                    self.get_logger().warning(f"sph surface skipped: {error!r}", throttle_duration_sec=5.0)
 
     def _sim_time(self) -> bool:
         return bool(self.get_parameter("use_sim_time").value)
