@@ -94,9 +94,13 @@ class Running:
         unchanged (when ``probe`` is given)."""
         assert self.node.alive(), self.node.log()[-3000:]
         # over 3 s, as the baseline: the full scene's frames vary (1 s windows of an unloaded scene node measured
-        # 12 .. 21 Hz on 2 cores), and a 1 s window of one slow patch read as half the rate
-        measured = self.rate(3.0)
+        # 12 .. 21 Hz on 2 cores), and a 1 s window of one slow patch read as half the rate. A low window gets one
+        # more: under the suite's own load a 3 s window once read 5 Hz after the node had already resumed at its
+        # rate; a stalled or degraded node fails both
         expected = self.expected_hz(rate_hz)
+        measured = self.rate(3.0)
+        if measured < 0.5 * expected:
+            measured = max(measured, self.rate(3.0))
         assert measured >= 0.5 * expected, (f"publishing at {measured} Hz, expected ~{expected}\n"
                                             f"{self.node.log()[-3000:]}")
         if probe is not None:
