@@ -475,21 +475,6 @@ def _body_light(flat, meta, start, count, x, y, z):
 
 
 @nb.njit(inline="always", **JIT)
-def _slab(o, d, h):
-    """(t_in, t_out) where the line o + t d enters and leaves the slab |x| <= h; a line parallel to it gives
-    (-inf, inf) inside and (inf, -inf) outside (an empty interval: the caller's t_near > t_far then)."""
-    if d == 0.0:
-        if abs(o) > h:
-            return np.inf, -np.inf
-        return -np.inf, np.inf
-    t1 = (-h - o) / d
-    t2 = (h - o) / d
-    if t1 > t2:
-        return t2, t1
-    return t1, t2
-
-
-@nb.njit(inline="always", **JIT)
 def ray_body_hit(geo, ox, oy, oz, dx, dy, dz):
     """Nearest entry distance (inf when missed or the origin is inside) and outward unit normal (world) of the ray
     o + t d with a body (a ``body_row``). The box and the cylinder are intersected in the body's frame, o' = R^T
@@ -520,8 +505,17 @@ def ray_body_hit(geo, ox, oy, oz, dx, dy, dz):
     if geo[0] == 1.0:   # box: slab test (Kay & Kajiya 1986)
         axis = 0
         for k in range(3):
+            o = (lx, ly, lz)[k]
             d = (ex, ey, ez)[k]
-            t1, t2 = _slab((lx, ly, lz)[k], d, geo[4 + k])
+            h = geo[4 + k]
+            if d == 0.0:
+                if abs(o) > h:
+                    return np.inf, 0.0, 0.0, 0.0
+                continue
+            t1 = (-h - o) / d
+            t2 = (h - o) / d
+            if t1 > t2:
+                t1, t2 = t2, t1
             if t1 > t_near:
                 t_near = t1
                 axis = k
@@ -546,12 +540,20 @@ def ray_body_hit(geo, ox, oy, oz, dx, dy, dz):
         t_near = (-b - s) / a
         t_far = (-b + s) / a
     cap = False
-    t1, t2 = _slab(lx, ex, geo[4])
-    if t1 > t_near:
-        t_near = t1
-        cap = True
-        sign = -1.0 if ex > 0.0 else 1.0
-    t_far = min(t_far, t2)
+    h = geo[4]
+    if ex == 0.0:
+        if abs(lx) > h:
+            return np.inf, 0.0, 0.0, 0.0
+    else:
+        t1 = (-h - lx) / ex
+        t2 = (h - lx) / ex
+        if t1 > t2:
+            t1, t2 = t2, t1
+        if t1 > t_near:
+            t_near = t1
+            cap = True
+            sign = -1.0 if ex > 0.0 else 1.0
+        t_far = min(t_far, t2)
     if t_near > t_far or t_near <= 0.0:
         return np.inf, 0.0, 0.0, 0.0
     if cap:

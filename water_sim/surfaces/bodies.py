@@ -229,6 +229,8 @@ def _mesh(shape: str, size: tuple, edge: float):
 # --- kernels ------------------------------------------------------------------------------------------------------
 
 _JIT = dict(cache=True, nogil=True, error_model="numpy")
+_LOADS = 21   # force 3, torque 3, volume, waterplane area, waterplane second moments 2, wet area, water velocity 3,
+#               vertical drag slope, roll and pitch drag slopes (world x, y), 3 spare
 
 
 @nb.njit(**_JIT)
@@ -239,29 +241,45 @@ def _chords(kind, p, rot, cx, cy, cz, xs, ys, lo, hi):
 
 
 @nb.njit(**_JIT)
-def _column_loads(kind, p, rot, c, xs, ys, water, area):
-    """Hydrostatic loads per unit rho g over the pool columns that hold the water (module docstring, Pool
-    coupling): the vertical force (m^3) and its moments about x and y (m^4) of each column's submerged chord
-    h dA, the submerged volume, and the waterplane area and its second moments (about x, about y) of the columns
-    whose water lies above the body."""
-    out = np.zeros(7)
+def _column_loads(kind, p, rot, c, v, w, xs, ys, water, slope_x, slope_y, water_vel, area, cd, rho, g, out_h):
+    """Pressure and vertical drag summed over the columns (module docstring); out_h gets the submerged chord
+    per column."""
+    out = np.zeros(_LOADS)
     for i in range(ys.size):
         ry = ys[i] - c[1]
         for j in range(xs.size):
             lo, hi = vertical_chord(kind, p, rot, c[0], c[1], c[2], xs[j], ys[i])
-            h = min(hi, water[i, j]) - lo
+            top = min(hi, water[i, j])
+            h = top - lo
             if lo >= hi or h <= 0.0:
+                out_h[i, j] = 0.0
                 continue
+            out_h[i, j] = h
             rx = xs[j] - c[0]
-            fz = h * area
-            out[0] += fz
-            out[1] += ry * fz
-            out[2] -= rx * fz
-            out[3] += fz
+            buoyancy = rho * g * h * area
+            fx, fy, fz = -buoyancy * slope_x[i, j], -buoyancy * slope_y[i, j], buoyancy
+            rz = lo + 0.5 * h - c[2]
+            # vertical drag on the column's bottom face, relative to the water
+            rel = v[2] + w[0] * ry - w[1] * rx - water_vel[i, j, 2]
+            slope = 0.5 * rho * cd * area * abs(rel)
+            fd = -slope * rel
+            out[0] += fx
+            out[1] += fy
+            out[2] += fz + fd
+            out[3] += ry * fz - rz * fy + ry * fd
+            out[4] += rz * fx - rx * fz - rx * fd
+            out[5] += rx * fy - ry * fx
+            out[6] += h * area
             if hi > water[i, j]:
-                out[4] += area
-                out[5] += ry * ry * area
-                out[6] += rx * rx * area
+                out[7] += area
+                out[8] += ry * ry * area
+                out[9] += rx * rx * area
+            out[10] += area
+            for k in range(3):
+                out[11 + k] += water_vel[i, j, k] * h * area
+            out[14] += slope
+            out[15] += slope * ry * ry
+            out[16] += slope * rx * rx
     return out
 
 
@@ -808,11 +826,14 @@ class BodySystem:
                 # In the pool the pressure is summed over the columns that hold the water, so that the exchange
                 # stays energy-consistent (docstring: the columns leave out the side walls' horizontal pressure).
                 xs, ys, area, column_head = columns
-                loads = _column_loads(body.kind, body.params, rot, pos, xs, ys, column_head, area)
+                zeros = np.zeros(column_head.shape)
+                loads = _column_loads(body.kind, body.params, rot, pos, vel, omega, xs, ys, column_head, zeros,
+                                      zeros, np.zeros(zeros.shape + (3,)), area, 0.0, 1.0, 1.0,
+                                      np.empty(zeros.shape))
                 pressure = np.zeros(7)
-                pressure[2:5] = loads[0:3]
-                pressure[6] = loads[3]
-                waterplane = loads[4:7]
+                pressure[2:5] = loads[2:5]
+                pressure[6] = loads[6]
+                waterplane = loads[7:10]
             else:
                 pressure = mesh_pressure(points, triangles, depth, pos[0], pos[1], pos[2])
             drag = mesh_drag(points, triangles, depth, water_vel, pos[0], pos[1], pos[2], vel, omega,
